@@ -162,12 +162,12 @@ def bench_ctc(stress: bool) -> None:
 def export_levels(out: Path, repeat: int = 3, backend: str = "auto") -> None:
     """Write each level's mesh as gmsh 2.2 .msh plus our timings on exactly that problem."""
     import meshio
-    from skfem import Basis, ElementTriP2, ElementVector
+    from skfem import Basis, ElementTriP2
 
-    from pipeline.fe.dofs import boundary_dofs
-    from pipeline.fe.elasticity import assemble_stiffness
+    from pipeline.fe.dofs import boundary_dofs, dof_coordinates
+    from pipeline.fe.elasticity import assemble_condensed, assemble_stiffness, vector_size
     from pipeline.fe.flexspline import kinematic_displacement
-    from pipeline.fe.solve import factorize
+    from pipeline.fe.solve import factorize_lower
     from pipeline.geometry.segment import build_segment
     from pipeline.mesh.segment_mesh import MeshSizes, mesh_segment
     from pipeline.mesh.skfem_io import to_skfem
@@ -202,31 +202,30 @@ def export_levels(out: Path, repeat: int = 3, backend: str = "auto") -> None:
         best = None
         for _ in range(repeat):  # best of (the first pays for imports and MKL/CHOLMOD loading)
             t0 = time.perf_counter()
-            basis = Basis(mesh, ElementVector(ElementTriP2()))
+            basis = Basis(mesh, ElementTriP2())  # as solve_cases: DOF 2 d + i
             t1 = time.perf_counter()
-            K = assemble_stiffness(basis, cfg.youngs_modulus_mpa, cfg.poisson_ratio, cfg.plane)
-            t2 = time.perf_counter()
             ux, uy = boundary_dofs(basis, ["bore", "cut_left", "cut_right"])
-            g = kinematic_displacement(basis.doflocs[:, ux].T, r_m, w0, phi_major)
+            g = kinematic_displacement(dof_coordinates(basis, ux), r_m, w0, phi_major)
             D, gD = np.concatenate([ux, uy]), np.concatenate([g[:, 0], g[:, 1]])
-            free = np.ones(basis.N, bool)
-            free[D] = False
-            Kf = K[free]
-            solve = factorize(Kf[:, free], backend)
+            system = assemble_condensed(basis, cfg.youngs_modulus_mpa, cfg.poisson_ratio, D, gD, cfg.plane)
+            t2 = time.perf_counter()
+            solve = factorize_lower(system.lower, backend)
             t3 = time.perf_counter()
-            u = np.zeros(basis.N)
+            n = vector_size(basis)
+            u = np.zeros(n)
             u[D] = gD
-            u[free] = solve(-(Kf[:, D] @ gD))
+            u[system.free] = solve(system.dirichlet_rhs[:, 0])
             t4 = time.perf_counter()
             times = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
             best = times if best is None or sum(times) < sum(best) else best
+        K = assemble_stiffness(basis, cfg.youngs_modulus_mpa, cfg.poisson_ratio, cfg.plane)  # check only
         energy = 0.5 * float(u @ (K @ u))
         area = float(basis.dx.sum())  # isoparametric (curved) element areas
         rows.append(
             {
                 "level": k,
                 "msh": path.name,
-                "dofs": int(basis.N),
+                "dofs": int(n),
                 "dirichlet_dofs": int(D.size),
                 "basis_s": best[0],
                 "assemble_s": best[1],
@@ -237,7 +236,7 @@ def export_levels(out: Path, repeat: int = 3, backend: str = "auto") -> None:
             }
         )
         print(
-            f"{k:>5d} {basis.N:>8d} {best[0]:7.2f} {best[1]:8.2f} {best[2]:7.2f} {best[3]:7.2f} {sum(best):7.2f}"
+            f"{k:>5d} {n:>8d} {best[0]:7.2f} {best[1]:8.2f} {best[2]:7.2f} {best[3]:7.2f} {sum(best):7.2f}"
         )
     meta = {
         "problem": "plane stress, vector P2, Dirichlet = Kirchhoff WG displacement on bore + cut_left + cut_right",

@@ -7,6 +7,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from skfem import CellBasis
 
+from pipeline.fe.elasticity import is_vector, vector_size
+
 Displacement = Callable[[np.ndarray], np.ndarray]
 
 
@@ -16,7 +18,9 @@ def boundary_dofs(basis: CellBasis, names: str | Sequence[str]) -> tuple[np.ndar
     Parameters
     ----------
     basis : skfem.CellBasis
-        2D ``ElementVector`` basis on a mesh with named ``boundaries``.
+        2D ``ElementVector`` basis, or a scalar basis whose displacement DOFs are
+        2 d + i (see :func:`pipeline.fe.elasticity.vector_element_dofs`), on a mesh
+        with named ``boundaries``.
     names : str or sequence of str
         Boundary names (e.g. "bore", "cut_left").
 
@@ -28,9 +32,26 @@ def boundary_dofs(basis: CellBasis, names: str | Sequence[str]) -> tuple[np.ndar
     names = [names] if isinstance(names, str) else list(names)
     facets = np.unique(np.concatenate([basis.mesh.boundaries[n] for n in names]))
     view = basis.get_dofs(facets)
+    if not is_vector(basis):
+        d = np.sort(view.all())
+        return 2 * d, 2 * d + 1
     ux, uy = view.all("u^1"), view.all("u^2")
     order = np.argsort(ux)
     return ux[order], uy[order]
+
+
+def dof_coordinates(basis: CellBasis, dofs: np.ndarray) -> np.ndarray:
+    """Coordinates (n, 2) [mm] of the nodes of displacement DOFs ``dofs``."""
+    dofs = np.asarray(dofs)
+    return (basis.doflocs[:, dofs] if is_vector(basis) else basis.doflocs[:, dofs // 2]).T
+
+
+def component_indices(basis: CellBasis) -> tuple[np.ndarray, np.ndarray]:
+    """All x DOFs and all y DOFs of the displacement (``split_indices`` of a vector basis)."""
+    if is_vector(basis):
+        return basis.split_indices()
+    n = 2 * basis.N
+    return np.arange(0, n, 2), np.arange(1, n, 2)
 
 
 def prescribed_displacement(
@@ -55,7 +76,7 @@ def prescribed_displacement(
         Prescribed displacement of each DOF [mm].
     """
     ux, uy = boundary_dofs(basis, names)
-    xy = basis.doflocs[:, ux].T
+    xy = dof_coordinates(basis, ux)
     u = np.asarray(displacement(xy), dtype=np.float64)
     if u.shape != xy.shape:
         raise ValueError(f"displacement returned shape {u.shape}, expected {xy.shape}")
@@ -75,13 +96,13 @@ def rigid_body_modes(basis: CellBasis) -> np.ndarray:
     ndarray, shape (N, 3)
         Columns u_x = 1; u_y = 1; (u_x, u_y) = (-y, x) [mm per rad].
     """
-    ix, iy = basis.split_indices()
-    x, y = basis.doflocs
-    modes = np.zeros((basis.N, 3))
+    ix, iy = component_indices(basis)
+    x, y = dof_coordinates(basis, ix).T
+    modes = np.zeros((vector_size(basis), 3))
     modes[ix, 0] = 1.0
     modes[iy, 1] = 1.0
-    modes[ix, 2] = -y[ix]
-    modes[iy, 2] = x[iy]
+    modes[ix, 2] = -y
+    modes[iy, 2] = x
     return modes
 
 

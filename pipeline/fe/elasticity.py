@@ -16,6 +16,7 @@ u = N_b e_j, v = N_a e_i. The entries are then summed into a CSR matrix once.
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -58,22 +59,56 @@ def lame_parameters(E_mpa: float, nu: float, plane: Plane = "stress") -> tuple[f
     raise ValueError(f"plane must be 'stress' or 'strain', not {plane!r}")
 
 
+def is_vector(basis: CellBasis) -> bool:
+    """True for a 2D ``ElementVector`` basis, False for a scalar 2D basis.
+
+    Raises
+    ------
+    TypeError
+        For any other element (3D vector, non-2D mesh).
+    """
+    if isinstance(basis.elem, ElementVector):
+        if basis.elem.dim != 2:
+            raise TypeError("basis must use a 2D ElementVector or a scalar 2D element")
+        return True
+    if basis.mesh.dim() != 2:
+        raise TypeError("basis must live on a 2D mesh")
+    return False
+
+
+def vector_element_dofs(basis: CellBasis) -> tuple[np.ndarray, np.ndarray]:
+    """Global DOFs (nbfun_scalar, nelems) of the x and y components of each local node.
+
+    For a scalar basis the vector DOFs are numbered 2 d + i (scalar DOF d, component
+    i), which is how scikit-fem's ``ElementVector`` numbers them on the same mesh, so
+    a displacement vector is interchangeable between the two bases.
+    """
+    if is_vector(basis):
+        return basis.element_dofs[0::2], basis.element_dofs[1::2]
+    return 2 * basis.element_dofs, 2 * basis.element_dofs + 1
+
+
+def vector_size(basis: CellBasis) -> int:
+    """Number of displacement DOFs (2 per node for a scalar basis)."""
+    return basis.N if is_vector(basis) else 2 * basis.N
+
+
 def scalar_gradients(basis: CellBasis) -> np.ndarray:
-    """Physical gradients of the scalar shape functions of a 2D vector basis.
+    """Physical gradients of the scalar shape functions of a 2D basis.
 
     Parameters
     ----------
     basis : skfem.CellBasis
-        Basis with ``ElementVector`` of a scalar element in 2D.
+        Scalar 2D basis, or ``ElementVector`` of a scalar element in 2D.
 
     Returns
     -------
     ndarray, shape (nbfun_scalar, 2, nelems, nqp)
-        dN_a/dx_i [1/mm]. Uses that ``ElementVector`` numbers its local functions
-        k = 2 a + i (scalar function a, component i).
+        dN_a/dx_i [1/mm]. For a vector basis this uses that ``ElementVector`` numbers
+        its local functions k = 2 a + i (scalar function a, component i).
     """
-    if not isinstance(basis.elem, ElementVector) or basis.elem.dim != 2:
-        raise TypeError("basis must use a 2D ElementVector")
+    if not is_vector(basis):
+        return np.stack([basis.basis[a][0].grad for a in range(basis.Nbfun)])
     return np.stack([basis.basis[2 * a][0].grad[0] for a in range(basis.Nbfun // 2)])
 
 
@@ -83,7 +118,7 @@ def gradient_products(basis: CellBasis) -> tuple[np.ndarray, np.ndarray, np.ndar
     Parameters
     ----------
     basis : skfem.CellBasis
-        2D ``ElementVector`` basis.
+        Scalar 2D basis or 2D ``ElementVector`` basis.
 
     Returns
     -------
@@ -195,7 +230,9 @@ def assemble_stiffness(
     Parameters
     ----------
     basis : skfem.CellBasis
-        ``ElementVector(ElementTriP2())`` (or another 2D vector element) basis; mesh in mm.
+        ``ElementTriP2()`` basis (the scalar basis is enough: the vector DOFs are
+        numbered 2 d + i as ``ElementVector`` does, see :func:`vector_element_dofs`),
+        or ``ElementVector(ElementTriP2())``; any 2D element works; mesh in mm.
     E_mpa : float
         Young's modulus [MPa].
     nu : float
@@ -208,11 +245,119 @@ def assemble_stiffness(
     Returns
     -------
     scipy.sparse.csr_matrix, shape (N, N)
-        Stiffness [N/mm].
+        Stiffness [N/mm], N = :func:`vector_size`.
     """
     lam, mu = lame_parameters(E_mpa, nu, plane)
     blocks = _stiffness_blocks(basis, lam * thickness_mm, mu * thickness_mm)
-    comp_dofs = [basis.element_dofs[i::2].T for i in range(2)]  # (ne, nb) per component
-    K = scatter_blocks([(comp_dofs[i], comp_dofs[j], b) for (i, j), b in blocks.items()], basis.N)
+    comp_dofs = [d.T for d in vector_element_dofs(basis)]  # (ne, nb) per component
+    K = scatter_blocks([(comp_dofs[i], comp_dofs[j], b) for (i, j), b in blocks.items()], vector_size(basis))
     logger.debug("assembled stiffness: %d dofs, %d nonzeros", K.shape[0], K.nnz)
     return K
+
+
+@dataclass(frozen=True)
+class CondensedSystem:
+    """Stiffness with the Dirichlet DOFs eliminated, assembled without the full matrix.
+
+    Attributes
+    ----------
+    free : ndarray of bool, shape (N,)
+        True for the unknown DOFs; their order is the order of the reduced system.
+    lower : scipy.sparse.csc_matrix, shape (nf, nf)
+        Lower triangle (with the diagonal) of K_II [N/mm]: what a Cholesky needs.
+    dirichlet_rhs : ndarray, shape (nf, m)
+        -K_ID g for each of the m sets of prescribed values g [N].
+    """
+
+    free: np.ndarray
+    lower: sp.csc_matrix
+    dirichlet_rhs: np.ndarray
+
+    def matvec(self, x: np.ndarray) -> np.ndarray:
+        """K_II x from the lower triangle (x of shape (nf,) or (nf, m))."""
+        L = self.lower
+        return L @ x + L.T @ x - L.diagonal().reshape((-1,) + (1,) * (np.ndim(x) - 1)) * x
+
+    def full(self) -> sp.csr_matrix:
+        """K_II as a full symmetric CSR matrix (for backends that need both triangles)."""
+        L = self.lower
+        return (L + sp.triu(L.T, k=1)).tocsr()
+
+
+def assemble_condensed(
+    basis: CellBasis,
+    E_mpa: float,
+    nu: float,
+    dirichlet_dofs: np.ndarray,
+    dirichlet_values: np.ndarray,
+    plane: Plane = "stress",
+    thickness_mm: float = 1.0,
+) -> CondensedSystem:
+    """Assemble K_II (lower triangle) and -K_ID g straight from the element matrices.
+
+    The same numbers as slicing :func:`assemble_stiffness` (``K[free][:, free]`` and
+    ``-K[free][:, D] @ g``), but neither the full matrix nor the sliced copies are built:
+    element entries in a Dirichlet column go into the right-hand side at element level,
+    and of the rest only the lower triangle is summed, which halves the scatter.
+
+    Parameters
+    ----------
+    basis : skfem.CellBasis
+        Scalar or vector 2D basis (see :func:`assemble_stiffness`).
+    E_mpa, nu : float
+        Young's modulus [MPa] and Poisson's ratio [-].
+    dirichlet_dofs : ndarray of int, shape (nD,)
+        Prescribed displacement DOFs, no repeats.
+    dirichlet_values : ndarray, shape (nD,) or (nD, m)
+        Prescribed values [mm], one column per load case.
+    plane : {"stress", "strain"}
+        2D idealisation.
+    thickness_mm : float
+        Out-of-plane thickness [mm].
+
+    Returns
+    -------
+    CondensedSystem
+    """
+    n = vector_size(basis)
+    D = np.asarray(dirichlet_dofs, dtype=np.int64)
+    g = np.asarray(dirichlet_values, dtype=np.float64)
+    g = g[:, None] if g.ndim == 1 else g
+    if g.shape[0] != D.size or np.unique(D).size != D.size:
+        raise ValueError(
+            f"{D.size} distinct Dirichlet DOFs need values of shape ({D.size}, m), not {g.shape}"
+        )
+    lam, mu = lame_parameters(E_mpa, nu, plane)
+    blocks = _stiffness_blocks(basis, lam * thickness_mm, mu * thickness_mm)  # (ne, nb, nb) each
+    free = np.ones(n, dtype=bool)
+    free[D] = False
+    new = np.cumsum(free) - 1
+    new[D] = -1
+    nf = int(free.sum())
+    gfull = np.zeros((n, g.shape[1]))
+    gfull[D] = g
+    comp = vector_element_dofs(basis)  # global DOFs (nb, ne) per component
+    R = [new[c.T] for c in comp]  # (ne, nb), -1 at Dirichlet DOFs
+    fixed = (R[0] < 0) | (R[1] < 0)
+    touched = np.flatnonzero(fixed.any(axis=1))  # elements with a prescribed DOF
+    G = [gfull[c.T[touched]] for c in comp]  # (nt, nb, m)
+    rhs = np.zeros((nf, g.shape[1]))
+    rows, cols, vals = [], [], []
+    for (i, j), block in blocks.items():
+        # -K_ID g at element level: columns in Dirichlet DOFs carry g, the rest zeros
+        fe = -np.matmul(block[touched], G[j])  # (nt, nb, m)
+        Rt = R[i][touched]
+        keep = Rt >= 0
+        for k in range(g.shape[1]):
+            rhs[:, k] += np.bincount(Rt[keep], fe[..., k][keep], minlength=nf)
+        Ri, Rj = R[i][:, :, None], R[j][:, None, :]
+        mask = (Ri >= Rj) & (Rj >= 0)  # lower triangle, both DOFs free
+        rows.append(np.broadcast_to(Ri, block.shape)[mask])
+        cols.append(np.broadcast_to(Rj, block.shape)[mask])
+        vals.append(block[mask])
+    lower = sp.csc_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nf, nf)
+    )
+    lower.sum_duplicates()
+    logger.debug("condensed stiffness: %d of %d dofs free, %d lower nonzeros", nf, n, lower.nnz)
+    return CondensedSystem(free, lower, rhs)

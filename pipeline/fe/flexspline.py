@@ -24,11 +24,11 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
-from skfem import Basis, ElementTriP2, ElementVector
+from skfem import Basis, ElementTriP2
 
-from pipeline.fe.dofs import boundary_dofs
-from pipeline.fe.elasticity import assemble_stiffness
-from pipeline.fe.solve import factorize
+from pipeline.fe.dofs import boundary_dofs, component_indices, dof_coordinates
+from pipeline.fe.elasticity import assemble_condensed, is_vector, vector_element_dofs, vector_size
+from pipeline.fe.solve import RESIDUAL_TOL, SolverError, factorize_lower
 from pipeline.fe.stress import stresses_many
 from pipeline.geometry.runs import locate_radius, outline_runs
 from pipeline.geometry.segment import SegmentGeometry, rotate_polar
@@ -108,13 +108,16 @@ def tooth_traction(basis: Basis, groups: list[str], load: ContactLoad) -> np.nda
     s_ = (x[0] - load.point[0]) * tang[0] + (x[1] - load.point[1]) * tang[1]
     pres = np.sqrt(np.clip(1 - (s_ / a) ** 2, 0, None)) * jac * (0.5 * gw)
     nodal = np.einsum("kq,fq->kf", N, pres)  # (3, nf): integral of N_k p ds
-    f = np.zeros(basis.N)
+    f = np.zeros(vector_size(basis))
+    vec = is_vector(basis)
     for comp in (0, 1):
-        dofs = np.stack(
-            [basis.nodal_dofs[comp, v0], basis.nodal_dofs[comp, v1], basis.facet_dofs[comp, near]]
-        )
+        if vec:
+            nd, fd = basis.nodal_dofs[comp], basis.facet_dofs[comp]
+        else:  # scalar basis: displacement DOF 2 d + comp
+            nd, fd = 2 * basis.nodal_dofs[0] + comp, 2 * basis.facet_dofs[0] + comp
+        dofs = np.stack([nd[v0], nd[v1], fd[near]])
         np.add.at(f, dofs.ravel(), (nodal * load.direction[comp]).ravel())
-    ix, iy = basis.split_indices()
+    ix, iy = component_indices(basis)
     resultant = np.array([f[ix].sum(), f[iy].sum()])
     mag = float(np.hypot(*resultant))
     if mag <= 0 or resultant @ load.direction < 0.99 * mag:
@@ -124,7 +127,11 @@ def tooth_traction(basis: Basis, groups: list[str], load: ContactLoad) -> np.nda
 
 @dataclass(frozen=True)
 class Solution:
-    """Displacements and stresses of the three load cases on one mesh."""
+    """Displacements and stresses of the three load cases on one mesh.
+
+    ``basis`` is the scalar P2 basis; displacement DOF 2 d + i is component i at
+    scalar DOF d (see :func:`pipeline.fe.elasticity.vector_element_dofs`).
+    """
 
     basis: Basis
     u: dict  # case -> (N,) mm
@@ -149,28 +156,37 @@ def solve_cases(
     import time
 
     t0 = time.perf_counter()
-    basis = Basis(mesh, ElementVector(ElementTriP2()))
-    K = assemble_stiffness(basis, E_mpa, nu, plane)
-    t_asm = time.perf_counter() - t0
+    # The scalar P2 basis carries everything: the vector DOFs are 2 d + i (what
+    # ElementVector would number), and the stress recovery projects onto it too.
+    basis = Basis(mesh, ElementTriP2())
+    n_dofs = vector_size(basis)
     names = ["bore"] if geom.full_ring else ["bore", "cut_left", "cut_right"]
     ux, uy = boundary_dofs(basis, names)
-    xy = basis.doflocs[:, ux].T
+    xy = dof_coordinates(basis, ux)
     r_m = geom.bore_radius + geom.rim_thickness / 2
     g = kinematic_displacement(xy, r_m, w0_mm, phi_major)
     D = np.concatenate([ux, uy])
     g_wg = np.concatenate([g[:, 0], g[:, 1]])
-    f_tooth = np.zeros(basis.N)
+    # K_II (lower triangle) and -K_ID g straight from the element matrices
+    system = assemble_condensed(basis, E_mpa, nu, D, g_wg, plane)
+    f_tooth = np.zeros(n_dofs)
     for load in loads:
         f_tooth += tooth_traction(basis, flank_groups, load)
-    free = np.ones(basis.N, bool)
-    free[D] = False
+    free = system.free
+    t_asm = time.perf_counter() - t0
     t1 = time.perf_counter()
-    solve = factorize(K[free][:, free], backend)
+    solve = factorize_lower(system.lower, backend)
     t_fac = time.perf_counter() - t1
-    K_fd = K[free][:, D]
-    rhs = np.column_stack([-K_fd @ g_wg, f_tooth[free]])
+    rhs = np.column_stack([system.dirichlet_rhs[:, 0], f_tooth[free]])
     x = np.asarray(solve(rhs)).reshape(rhs.shape)
-    u_wg, u_t = np.zeros(basis.N), np.zeros(basis.N)
+    residual = np.linalg.norm(system.matvec(x) - rhs, axis=0) / np.maximum(
+        np.linalg.norm(rhs, axis=0), np.finfo(float).tiny
+    )
+    if not np.all(residual <= RESIDUAL_TOL):
+        raise SolverError(
+            f"relative residual {residual.max():.2e} > {RESIDUAL_TOL:.0e}: the stiffness is singular"
+        )
+    u_wg, u_t = np.zeros(n_dofs), np.zeros(n_dofs)
     u_wg[D], u_wg[free] = g_wg, x[:, 0]
     u_t[free] = x[:, 1]
     u = {"wave_generator": u_wg, "tooth_load": u_t, "combined": u_wg + u_t}
@@ -183,8 +199,8 @@ def solve_cases(
         "factor_s": t_fac,
         "stress_recovery_s": t3 - t2,
     }
-    logger.info("solved %d DOFs: %s", basis.N, {k: round(v, 3) for k, v in timings.items()})
-    return Solution(basis, u, fields, basis.N, timings)
+    logger.info("solved %d DOFs: %s", n_dofs, {k: round(v, 3) for k, v in timings.items()})
+    return Solution(basis, u, fields, n_dofs, timings)
 
 
 def displacement_at(basis: Basis, u: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -203,8 +219,8 @@ def displacement_at(basis: Basis, u: np.ndarray, points: np.ndarray) -> np.ndarr
     corners = mesh.p[:, tri]  # (2, 3, ne)
     centroid = corners.mean(axis=1).T
     _, cand = cKDTree(centroid).query(pts, k=min(12, tri.shape[1]))
-    comps = [c for c, _ in basis.split(u)]
-    sub = basis.split(u)[0][1]
+    comps = [u[ix] for ix in component_indices(basis)]
+    element_nodes = vector_element_dofs(basis)[0] // 2 if is_vector(basis) else basis.element_dofs
     out = np.full((len(pts), 2), np.nan)
     for i, p in enumerate(pts):
         best, best_lam = None, None
@@ -225,8 +241,8 @@ def displacement_at(basis: Basis, u: np.ndarray, points: np.ndarray) -> np.ndarr
             [l_ * (2 * l_ - 1) for l_ in lam]
             + [4 * lam[0] * lam[1], 4 * lam[1] * lam[2], 4 * lam[0] * lam[2]]
         )
-        dofs = sub.element_dofs[:, best]
-        out[i] = [np.dot(n, comp[dofs]) for comp in comps]
+        nodes = element_nodes[:, best]
+        out[i] = [np.dot(n, comp[nodes]) for comp in comps]
     if np.isnan(out).any():
         raise ValueError("a probe point lies outside the mesh")
     return out

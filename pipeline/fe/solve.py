@@ -193,6 +193,28 @@ def factorize(
         ) from err
 
 
+def factorize_lower(L: sp.spmatrix, backend: str = "auto") -> Solver:
+    """:func:`factorize` of the symmetric matrix whose lower triangle is ``L``.
+
+    CHOLMOD reads only the lower triangle of a CSC matrix, so ``L`` goes in as it is;
+    the other backends get the full matrix L + L^T - diag(L).
+    """
+    if backend == "auto":
+        have = available_backends()
+        backend = next(name for name in AUTO_ORDER if name in have)
+    if backend != "cholmod":
+        L = sp.csr_matrix(L)
+        return factorize((L + sp.triu(L.T, k=1)).tocsr(), backend)
+    from sksparse.cholmod import CholmodError, cholesky
+
+    try:
+        return cholesky(sp.csc_matrix(L, dtype=np.float64))
+    except CholmodError as err:
+        raise SolverError(
+            f"cholmod could not factorise the stiffness ({err}); are all rigid-body modes suppressed?"
+        ) from err
+
+
 def solve_static(
     K: sp.spmatrix,
     loads: Sequence[np.ndarray],

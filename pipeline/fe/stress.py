@@ -26,7 +26,14 @@ from typing import Literal
 import numpy as np
 from skfem import CellBasis, ElementTriP1, ElementTriP2
 
-from pipeline.fe.elasticity import Plane, lame_parameters, scatter_blocks
+from pipeline.fe.elasticity import (
+    Plane,
+    is_vector,
+    lame_parameters,
+    scalar_gradients,
+    scatter_blocks,
+    vector_element_dofs,
+)
 from pipeline.fe.solve import factorize
 
 logger = logging.getLogger(__name__)
@@ -108,7 +115,7 @@ def quadrature_stress(basis: CellBasis, u: np.ndarray, E_mpa: float, nu: float, 
     Parameters
     ----------
     basis : skfem.CellBasis
-        2D vector basis.
+        2D vector basis, or the scalar basis with displacement DOFs 2 d + i.
     u : ndarray, shape (N,)
         Displacements [mm].
     E_mpa, nu : float
@@ -122,7 +129,12 @@ def quadrature_stress(basis: CellBasis, u: np.ndarray, E_mpa: float, nu: float, 
         Arrays of shape (nelems, nqp) [MPa].
     """
     lam, mu = lame_parameters(E_mpa, nu, plane)
-    grad = basis.interpolate(u).grad  # (2, 2, ne, nq): du_i/dx_j
+    if is_vector(basis):
+        grad = basis.interpolate(u).grad  # (2, 2, ne, nq): du_i/dx_j
+    else:  # scalar basis, displacement DOF 2 d + i
+        G = scalar_gradients(basis)  # (nb, 2, ne, nq)
+        ue = np.stack([u[d] for d in vector_element_dofs(basis)])  # (2, nb, ne)
+        grad = np.einsum("iae,ajeq->ijeq", ue, G)
     exx, eyy = grad[0, 0], grad[1, 1]
     gxy = grad[0, 1] + grad[1, 0]
     tr = exx + eyy
@@ -133,6 +145,14 @@ def quadrature_stress(basis: CellBasis, u: np.ndarray, E_mpa: float, nu: float, 
         _readonly(mu * gxy),
         _readonly(szz),
     )
+
+
+def _recovery_basis(basis: CellBasis, recovery: Recovery) -> CellBasis:
+    """Scalar basis of the smoothed field (``basis`` itself if it is already that)."""
+    elem = {"p2": ElementTriP2, "p1": ElementTriP1}[recovery]()
+    if not is_vector(basis) and type(basis.elem) is type(elem):
+        return basis
+    return basis.with_element(elem)
 
 
 def _project(nodal_basis: CellBasis, fields: list[np.ndarray]) -> list[np.ndarray]:
@@ -179,8 +199,7 @@ def stresses(
         Quadrature-point stresses and the smoothed nodal field [MPa].
     """
     qp = quadrature_stress(basis, u, E_mpa, nu, plane)
-    elem = {"p2": ElementTriP2, "p1": ElementTriP1}[recovery]()
-    nodal_basis = basis.with_element(elem)
+    nodal_basis = _recovery_basis(basis, recovery)
     comps = _project(nodal_basis, [qp.sxx, qp.syy, qp.sxy])
     szz = nu * (comps[0] + comps[1]) if plane == "strain" else np.zeros_like(comps[0])
     nodal = Stress(*(_readonly(c) for c in comps), _readonly(szz))
@@ -201,8 +220,7 @@ def stresses_many(
     stress components of all solutions are projected as columns of one right-hand side.
     """
     qps = [quadrature_stress(basis, u, E_mpa, nu, plane) for u in us]
-    elem = {"p2": ElementTriP2, "p1": ElementTriP1}[recovery]()
-    nodal_basis = basis.with_element(elem)
+    nodal_basis = _recovery_basis(basis, recovery)
     comps = _project(nodal_basis, [c for qp in qps for c in (qp.sxx, qp.syy, qp.sxy)])
     xy = _readonly(np.asarray(basis.global_coordinates()))
     out = []

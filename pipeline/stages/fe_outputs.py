@@ -8,6 +8,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 
+from pipeline.fe.dofs import component_indices
 from pipeline.fe.flexspline import CASES, Solution
 
 
@@ -24,7 +25,7 @@ def write_solution_vtu(path: Path, sol: Solution) -> None:
     cells = [meshio.CellBlock("triangle6", nb.element_dofs.T.astype(np.int64))]
     data = {}
     for case in CASES:
-        comps = [c for c, _ in sol.basis.split(sol.u[case])]
+        comps = [sol.u[case][ix] for ix in component_indices(sol.basis)]
         data[f"{case}_displacement_mm"] = np.column_stack([comps[0], comps[1], np.zeros(nb.N)])
         s = sol.fields[case].nodal
         z = np.zeros(nb.N)

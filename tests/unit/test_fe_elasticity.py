@@ -44,6 +44,30 @@ def test_matches_stock_assembly(plane, mesh_name, scalar):
     assert abs(thickness * local - stock).max() <= 1e-10 * abs(stock).max()
 
 
+@pytest.mark.parametrize("mesh_name", ["affine", "curved"])
+def test_scalar_basis_gives_the_vector_numbering(mesh_name):
+    """Assembling on the scalar P2 basis (DOF 2 d + i) equals the ElementVector assembly."""
+    from pipeline.fe.dofs import boundary_dofs, rigid_body_modes
+    from pipeline.fe.stress import stresses
+
+    mesh = meshes()[mesh_name]
+    vec, sca = Basis(mesh, ElementVector(ElementTriP2())), Basis(mesh, ElementTriP2())
+    # the numbering is scikit-fem's, so the matrices are the same entry for entry
+    assert np.array_equal(vec.element_dofs[0::2], 2 * sca.element_dofs)
+    assert np.array_equal(vec.element_dofs[1::2], 2 * sca.element_dofs + 1)
+    Kv, Ks = assemble_stiffness(vec, E, NU), assemble_stiffness(sca, E, NU)
+    assert abs(Kv - Ks).max() <= 1e-12 * abs(Kv).max()  # same sums in the same order
+    name = next(iter(mesh.boundaries)) if mesh.boundaries else None
+    if name is not None:
+        assert all(np.array_equal(a, b) for a, b in zip(boundary_dofs(vec, name), boundary_dofs(sca, name)))
+    assert np.allclose(rigid_body_modes(vec), rigid_body_modes(sca), rtol=0, atol=1e-14)
+    u = np.random.default_rng(1).normal(size=vec.N)
+    sv, ss = stresses(vec, u, E, NU), stresses(sca, u, E, NU)
+    for comp in ("sxx", "syy", "sxy"):  # recovered fields on the same scalar P2 space
+        a, b = getattr(sv.nodal, comp), getattr(ss.nodal, comp)
+        assert np.allclose(a, b, rtol=0, atol=1e-9 * np.abs(a).max())
+
+
 def test_symmetric_with_three_rigid_modes():
     basis = Basis(meshes()["curved"], ElementVector(ElementTriP2()))
     K = assemble_stiffness(basis, E, NU).toarray()

@@ -69,3 +69,34 @@ def test_free_rigid_mode_is_an_error(backend):
     # only one node's x and y held: the rotation about it is free
     with pytest.raises(SolverError):
         solve_static(K, [f], np.array([0, 1]), backend=backend)
+
+
+@pytest.mark.parametrize("vector", [True, False])
+def test_condensed_assembly_equals_slicing_the_full_matrix(vector):
+    """K_II (lower) and -K_ID g built from element matrices = slices of the assembled K."""
+    from pipeline.fe.elasticity import assemble_condensed
+    from pipeline.fe.solve import factorize_lower
+
+    basis, K, D, loads = problem()
+    if not vector:  # the scalar basis numbers the same DOFs 2 d + i
+        basis = Basis(basis.mesh, ElementTriP2())
+    g = np.random.default_rng(3).normal(size=(D.size, 2))
+    system = assemble_condensed(basis, 206000.0, 0.3, D, g)
+    free = np.ones(K.shape[0], bool)
+    free[D] = False
+    K_II, K_ID = K[free][:, free], K[free][:, D]
+    scale = abs(K).max()
+    # round-off only: the same element entries summed in another order
+    assert abs(sp.tril(K_II) - system.lower).max() <= 1e-13 * scale
+    assert abs(system.full() - K_II).max() <= 1e-13 * scale
+    assert np.allclose(system.dirichlet_rhs, -(K_ID @ g), rtol=0, atol=1e-12 * scale)
+    x = np.random.default_rng(4).normal(size=(int(free.sum()), 2))
+    assert np.allclose(system.matvec(x), K_II @ x, rtol=0, atol=1e-12 * scale)
+    for backend in available_backends():
+        if backend == "pyamg":
+            continue
+        u = np.asarray(factorize_lower(system.lower, backend)(system.dirichlet_rhs))
+        # direct solvers: relative residual ~1e-12 on this small well-posed problem
+        assert np.linalg.norm(K_II @ u - system.dirichlet_rhs) <= 1e-9 * np.linalg.norm(system.dirichlet_rhs)
+    with pytest.raises(ValueError, match="Dirichlet"):
+        assemble_condensed(basis, 206000.0, 0.3, D, g[:-1])
