@@ -107,13 +107,16 @@ def run(args: argparse.Namespace) -> int:
         from pipeline.report import build_report
 
         progress("all", "report")
+        t_rep = time.perf_counter()
         try:
             build_report(out)
         except Exception as exc:  # the results stand; `report DIR` can rebuild it later
             manifest["report_error"] = f"{type(exc).__name__}: {exc}"
             logging.getLogger("pipeline.run").exception("report failed")
             print(f"warning: report not written ({exc}); rebuild with `python -m pipeline report {out}`")
+        t_report = time.perf_counter() - t_rep
         failed = [r["case"] for r in rows if r.get("status") != "ok"]
+        manifest["stage_times_s"] = _stage_times(out, rows, t_report)
         manifest["status"] = "completed" if not failed else "completed_with_failures"
         manifest["failed_cases"] = failed
     except BaseException as exc:
@@ -123,14 +126,30 @@ def run(args: argparse.Namespace) -> int:
     finally:
         manifest["end_utc"] = datetime.now(UTC).isoformat()
         manifest["wall_time_s"] = time.perf_counter() - t0
+        if "stage_times_s" in manifest:
+            from pipeline.timing import breakdown
+
+            manifest["time_breakdown"] = breakdown(manifest["stage_times_s"], manifest["wall_time_s"])
         root.removeHandler(handler)
         handler.close()
         _atomic_json(out / "manifest.json", manifest)
-    _print_summary(rows, out)
+    _print_summary(rows, out, manifest.get("time_breakdown"))
     return 0 if not failed else 1
 
 
-def _print_summary(rows: list[dict], out: Path) -> None:
+def _stage_times(out: Path, rows: list[dict], t_report: float) -> dict[str, float]:
+    """Stage times of every case (from its metrics.json) summed, plus the report."""
+    from pipeline.timing import merge
+
+    parts = []
+    for r in rows:
+        path = out / r["case"] / "metrics.json"
+        if r.get("status") == "ok" and path.is_file():
+            parts.append(json.loads(path.read_text(encoding="utf-8")).get("stage_times_s", {}))
+    return {**merge(parts), "report.build": t_report}
+
+
+def _print_summary(rows: list[dict], out: Path, times: dict | None = None) -> None:
     def f(v, spec=".1f"):
         return "-" if v is None else format(v, spec)
 
@@ -151,3 +170,9 @@ def _print_summary(rows: list[dict], out: Path) -> None:
             f"{f(r['fe_over_iso'], '.3f'):>7s} {f(r['tooth_stiffness_n_per_mm_um']):>11s}"
         )
     print("(root stress = max principal on the central tooth's root; '-' = not converged, see metrics.json)")
+    if times:
+        parts = ", ".join(f"{k} {v:.1f}" for k, v in sorted(times["parts_s"].items(), key=lambda kv: -kv[1]))
+        print(
+            f"wall {times['wall_s']:.1f} s, of which assembly + solve {times['assembly_solve_s']:.1f} s "
+            f"({100 * times['assembly_solve_share']:.0f} %); by part [s]: {parts} (manifest.json: stage_times_s)"
+        )

@@ -127,16 +127,19 @@ def gradient_products(basis: CellBasis) -> tuple[np.ndarray, np.ndarray, np.ndar
         (S10 is the transpose of S01).
     """
     G = np.ascontiguousarray(scalar_gradients(basis).transpose(1, 2, 0, 3))  # (2, ne, nb, nq)
-    Gw = G * basis.dx[None, :, None, :]
+    return _products(G, basis.dx)
+
+
+def _products(G: np.ndarray, dx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """S00, S11, S01 from gradients G (2, ne, nb, nq) and weights dx (ne, nq)."""
+    Gw = G * dx[None, :, None, :]
     S00 = np.matmul(Gw[0], G[0].transpose(0, 2, 1))
     S11 = np.matmul(Gw[1], G[1].transpose(0, 2, 1))
     S01 = np.matmul(Gw[0], G[1].transpose(0, 2, 1))
     return S00, S11, S01
 
 
-def _stiffness_blocks(basis: CellBasis, lam: float, mu: float) -> dict[tuple[int, int], np.ndarray]:
-    """Blocks K_ij[e, a, b] = K_e[(a, i), (b, j)] of the element matrices."""
-    S00, S11, S01 = gradient_products(basis)
+def _blocks(S00, S11, S01, lam: float, mu: float) -> dict[tuple[int, int], np.ndarray]:
     S10 = S01.transpose(0, 2, 1)
     return {
         (0, 0): (lam + 2.0 * mu) * S00 + mu * S11,
@@ -144,6 +147,11 @@ def _stiffness_blocks(basis: CellBasis, lam: float, mu: float) -> dict[tuple[int
         (0, 1): lam * S01 + mu * S10,
         (1, 0): lam * S10 + mu * S01,
     }
+
+
+def _stiffness_blocks(basis: CellBasis, lam: float, mu: float) -> dict[tuple[int, int], np.ndarray]:
+    """Blocks K_ij[e, a, b] = K_e[(a, i), (b, j)] of the element matrices."""
+    return _blocks(*gradient_products(basis), lam, mu)
 
 
 def element_stiffness(basis: CellBasis, lam: float, mu: float) -> np.ndarray:
@@ -292,6 +300,7 @@ def assemble_condensed(
     dirichlet_values: np.ndarray,
     plane: Plane = "stress",
     thickness_mm: float = 1.0,
+    chunk: int = 8192,
 ) -> CondensedSystem:
     """Assemble K_II (lower triangle) and -K_ID g straight from the element matrices.
 
@@ -314,6 +323,8 @@ def assemble_condensed(
         2D idealisation.
     thickness_mm : float
         Out-of-plane thickness [mm].
+    chunk : int
+        Elements per batch.
 
     Returns
     -------
@@ -328,7 +339,7 @@ def assemble_condensed(
             f"{D.size} distinct Dirichlet DOFs need values of shape ({D.size}, m), not {g.shape}"
         )
     lam, mu = lame_parameters(E_mpa, nu, plane)
-    blocks = _stiffness_blocks(basis, lam * thickness_mm, mu * thickness_mm)  # (ne, nb, nb) each
+    lam, mu = lam * thickness_mm, mu * thickness_mm
     free = np.ones(n, dtype=bool)
     free[D] = False
     new = np.cumsum(free) - 1
@@ -336,25 +347,31 @@ def assemble_condensed(
     nf = int(free.sum())
     gfull = np.zeros((n, g.shape[1]))
     gfull[D] = g
-    comp = vector_element_dofs(basis)  # global DOFs (nb, ne) per component
-    R = [new[c.T] for c in comp]  # (ne, nb), -1 at Dirichlet DOFs
-    fixed = (R[0] < 0) | (R[1] < 0)
-    touched = np.flatnonzero(fixed.any(axis=1))  # elements with a prescribed DOF
-    G = [gfull[c.T[touched]] for c in comp]  # (nt, nb, m)
+    comp = [c.T for c in vector_element_dofs(basis)]  # global DOFs (ne, nb) per component
+    idx = np.int32 if n < 2**31 else np.int64
+    grads = np.ascontiguousarray(scalar_gradients(basis).transpose(1, 2, 0, 3))  # (2, ne, nb, nq)
     rhs = np.zeros((nf, g.shape[1]))
     rows, cols, vals = [], [], []
-    for (i, j), block in blocks.items():
-        # -K_ID g at element level: columns in Dirichlet DOFs carry g, the rest zeros
-        fe = -np.matmul(block[touched], G[j])  # (nt, nb, m)
-        Rt = R[i][touched]
-        keep = Rt >= 0
-        for k in range(g.shape[1]):
-            rhs[:, k] += np.bincount(Rt[keep], fe[..., k][keep], minlength=nf)
-        Ri, Rj = R[i][:, :, None], R[j][:, None, :]
-        mask = (Ri >= Rj) & (Rj >= 0)  # lower triangle, both DOFs free
-        rows.append(np.broadcast_to(Ri, block.shape)[mask])
-        cols.append(np.broadcast_to(Rj, block.shape)[mask])
-        vals.append(block[mask])
+    # chunks keep the temporaries small enough for malloc to reuse them (large arrays
+    # are mmapped and page-faulted afresh each time, which doubled the time at 3e5 DOFs)
+    for s0 in range(0, len(comp[0]), chunk):
+        sl = slice(s0, s0 + chunk)
+        blocks = _blocks(*_products(grads[:, sl], basis.dx[sl]), lam, mu)  # (nc, nb, nb) each
+        R = [new[c[sl]].astype(idx) for c in comp]  # -1 at Dirichlet DOFs
+        touched = np.flatnonzero(((R[0] < 0) | (R[1] < 0)).any(axis=1))  # elements with a prescribed DOF
+        G = [gfull[c[sl][touched]] for c in comp]  # (nt, nb, m)
+        for (i, j), block in blocks.items():
+            # -K_ID g at element level: columns in Dirichlet DOFs carry g, the rest zeros
+            fe = -np.matmul(block[touched], G[j])  # (nt, nb, m)
+            Rt = R[i][touched]
+            keep = Rt >= 0
+            for k in range(g.shape[1]):
+                rhs[:, k] += np.bincount(Rt[keep], fe[..., k][keep], minlength=nf)
+            Ri, Rj = R[i][:, :, None], R[j][:, None, :]
+            mask = (Ri >= Rj) & (Rj >= 0)  # lower triangle, both DOFs free
+            rows.append(np.broadcast_to(Ri, block.shape)[mask])
+            cols.append(np.broadcast_to(Rj, block.shape)[mask])
+            vals.append(block[mask])
     lower = sp.csc_matrix(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nf, nf)
     )

@@ -80,11 +80,25 @@ def contact_point(geom: SegmentGeometry, tooth: int, radius_mm: float, side: str
     return rotate_polar(p, ang), rotate_polar(n, ang)
 
 
-def tooth_traction(basis: Basis, groups: list[str], load: ContactLoad) -> np.ndarray:
-    """Load vector of an elliptical pressure patch on the named flank facets, N (per mm)."""
-    mesh = basis.mesh
+def flank_facets(mesh, groups: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Facets of the named flank groups and their corner midpoints (n, 2) [mm]."""
     facets = np.unique(np.concatenate([mesh.boundaries[g] for g in groups if g in mesh.boundaries]))
-    mid = mesh.p[:, mesh.facets[:, facets]].mean(axis=1).T
+    return facets, mesh.p[:, mesh.facets[:, facets]].mean(axis=1).T
+
+
+def tooth_traction(
+    basis: Basis,
+    groups: list[str],
+    load: ContactLoad,
+    flanks: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """Load vector of an elliptical pressure patch on the named flank facets, N (per mm).
+
+    ``flanks`` is :func:`flank_facets` of ``groups`` when the caller has it (one
+    search for all teeth of a ring instead of one per tooth).
+    """
+    mesh = basis.mesh
+    facets, mid = flanks if flanks is not None else flank_facets(mesh, groups)
     a = load.patch_width_mm / 2
     near = facets[np.hypot(*(mid - load.point).T) < 3 * a + 1e-12]
     if near.size == 0:
@@ -170,8 +184,9 @@ def solve_cases(
     # K_II (lower triangle) and -K_ID g straight from the element matrices
     system = assemble_condensed(basis, E_mpa, nu, D, g_wg, plane)
     f_tooth = np.zeros(n_dofs)
+    flanks = flank_facets(mesh, flank_groups)
     for load in loads:
-        f_tooth += tooth_traction(basis, flank_groups, load)
+        f_tooth += tooth_traction(basis, flank_groups, load, flanks)
     free = system.free
     t_asm = time.perf_counter() - t0
     t1 = time.perf_counter()

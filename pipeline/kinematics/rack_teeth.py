@@ -38,6 +38,8 @@ def _clip_below(
     s = (y_cut - a[1]) / (b[1] - a[1])
     xing = a + s * (b - a)
     tip = np.array([[0.0, y_cut], xing])
+    if np.hypot(*(b - xing)) <= 1e-12 * max(1.0, float(np.abs(pts).max())):
+        k += 1  # the tip line passes through a profile point (e.g. a segment end): no repeat
     return np.vstack([tip, pts[k:]]), np.concatenate([["tip", "tip"], names[k:]]).astype(object)
 
 

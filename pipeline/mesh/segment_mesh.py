@@ -43,6 +43,9 @@ class MeshSizes:
     extra_points: tuple = field(default_factory=tuple)  # ((x, y, h), ...) e.g. load patches
     roi_teeth: tuple[int, ...] | None = None  # ring: teeth meshed fine; others coarse
     coarse_factor: float = 4.0
+    #: gmsh 2D algorithm: 6 Frontal-Delaunay (segments), 5 Delaunay (the ring: 1.5x
+    #: faster there and a better worst angle across the coarse/fine transitions)
+    algorithm: int = 6
 
 
 @dataclass(frozen=True)
@@ -184,7 +187,7 @@ def mesh_segment(
             ("Mesh.MeshSizeFromPoints", 0),
             ("Mesh.MeshSizeFromCurvature", 0),
             ("Mesh.MeshSizeExtendFromBoundary", 0),
-            ("Mesh.Algorithm", 6),
+            ("Mesh.Algorithm", sizes.algorithm),
             # 1D meshing integrates the size field along each spline adaptively to this
             # relative precision; gmsh's default 1e-9 costs ~12 s on a sharp-corner CTC
             # segment (floor 6e-5 mm), 1e-4 takes 0.5 s for the same element sizes

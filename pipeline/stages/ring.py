@@ -66,6 +66,7 @@ def analyse_ring(
         extra_points=extra,
         roi_teeth=roi,
         coarse_factor=coarse_factor,
+        algorithm=5,  # Delaunay: 2.3 -> 1.6 s and min angle 11.6 -> 18 deg on the default ring
     )
     sm = mesh_segment(geom, sizes)
     mesh = to_skfem(sm.mesh)

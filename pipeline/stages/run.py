@@ -18,6 +18,7 @@ from pipeline import export
 from pipeline.config import CaseConfig, RunConfig
 from pipeline.errors import PipelineError
 from pipeline.fe.flexspline import CASES
+from pipeline.timing import StageTimes, solver_seconds
 
 logger = logging.getLogger(__name__)
 
@@ -59,17 +60,21 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
     from pipeline.stages.geometry import build_geometry
 
     t0 = time.perf_counter()
+    st = StageTimes()
     row: dict = {"case": case.name, "family": case.profile.family}
     progress(case.name, "geometry")
-    g = build_geometry(case, cfg.generation)
+    with st.stage("geometry.build"):
+        g = build_geometry(case, cfg.generation)
     t_geom = time.perf_counter() - t0
-    export.write_geometry_outputs(folder, g, whole_gear=False)
+    with st.stage("geometry.outputs"):
+        export.write_geometry_outputs(folder, g, whole_gear=False)
 
     fe_cfg = cfg.fe
     progress(case.name, "engagement kinematics")
     from pipeline.kinematics import analyse_engagement, write_engagement_outputs
 
     w0 = fe_cfg.w0_mm if fe_cfg.w0_mm is not None else case.gear.module_mm
+    t_eng = time.perf_counter()
     eng = analyse_engagement(
         g.rack,
         case.gear.z_flexspline,
@@ -82,7 +87,9 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
     )
     write_engagement_outputs(eng, folder)
     kin = eng.kinematic_shares(fe_cfg.torque_nm) if fe_cfg.distribution == "kinematic" else None
+    st.add("engagement.analysis", time.perf_counter() - t_eng)
     iso_pt = g.numbers.get("iso_critical_point_mm")
+    t_seg = time.perf_counter()
     res = analyse_segment(
         g.flexspline,
         fe_cfg,
@@ -90,10 +97,12 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
         kinematic=kin,
         progress=lambda s: progress(case.name, f"FE {s}"),
     )
+    st.add_solver_timings("segment", _level_sum(res.levels), time.perf_counter() - t_seg)
     fine = res.levels[-1]
-    fe_outputs.write_solution_vtu(folder / "solution.vtu", fine.solution)
-    fe_outputs.write_mesh_msh(folder / "mesh.msh", fine.mesh)
-    fe_outputs.write_samples_csv(folder / "root_stress.csv", fine.samples)
+    with st.stage("outputs.segment"):
+        fe_outputs.write_solution_vtu(folder / "solution.vtu", fine.solution)
+        fe_outputs.write_mesh_msh(folder / "mesh.msh", fine.mesh)
+        fe_outputs.write_samples_csv(folder / "root_stress.csv", fine.samples)
     centre = len(res.segment.tooth_angles) // 2
     central = [ld for ld in res.loads if ld.tooth == centre]
     phi_c = np.radians(fe_cfg.position_deg) - res.segment.tooth_angles[centre]
@@ -151,7 +160,9 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
         from pipeline.stages.ring import analyse_ring
 
         progress(case.name, "whole ring")
+        t_ring = time.perf_counter()
         ring = analyse_ring(g.flexspline, fe_cfg, refine=fe_cfg.level_factors[min(1, fe_cfg.levels - 1)])
+        st.add_solver_timings("ring", ring.timings, time.perf_counter() - t_ring)
         metrics["ring"] = {
             "dofs": ring.dofs,
             "quality": ring.quality,
@@ -159,7 +170,8 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
             "cycle": ring.cycle,
             "roi_teeth": list(ring.roi),
         }
-        fe_outputs.write_samples_csv(folder / "ring_root_stress.csv", ring.samples)
+        with st.stage("outputs.ring"):
+            fe_outputs.write_samples_csv(folder / "ring_root_stress.csv", ring.samples)
         for case_name in ("wave_generator", "combined"):
             c = ring.cycle[case_name]["drive"]
             for k in ("max_mpa", "min_mpa", "mean_mpa", "amplitude_mpa"):
@@ -172,15 +184,31 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
         from pipeline.fe3d.stage import analyse_segment_3d
 
         progress(case.name, "FE 3D")
+        t_3d = time.perf_counter()
         r3 = analyse_segment_3d(g.flexspline, fe_cfg, cfg.fe3d, progress=lambda s: progress(case.name, s))
-        write_outputs_3d(folder, r3, pictures=cfg.fe3d.pictures)
+        st.add_solver_timings("fe3d", r3.timings, time.perf_counter() - t_3d)
+        with st.stage("outputs.fe3d"):
+            write_outputs_3d(folder, r3, pictures=cfg.fe3d.pictures)
         metrics["fe3d"] = metrics_3d(r3)
         row.update(summary_row_3d(r3, res))
     row["wall_time_geometry_s"] = t_geom
     row["wall_time_total_s"] = time.perf_counter() - t0
     metrics["wall_time_s"] = row["wall_time_total_s"]
+    st.add("other.case", max(row["wall_time_total_s"] - sum(st.seconds.values()), 0.0))
+    metrics["stage_times_s"] = st.seconds
+    row["wall_time_assembly_solve_s"] = solver_seconds(st.seconds)
     export.write_json(folder / "metrics.json", metrics)
     return row
+
+
+def _level_sum(levels) -> dict[str, float]:
+    """The refinement levels' timings summed key by key (each level holds its share of
+    the one gmsh run, so the sum of ``mesh_s`` is that run)."""
+    out: dict[str, float] = {}
+    for lv in levels:
+        for key, v in lv.timings.items():
+            out[key] = out.get(key, 0.0) + v
+    return out
 
 
 def _row(res, est, k_tooth, k_mesh) -> dict:

@@ -67,6 +67,32 @@ def test_run_writes_the_results_folder(run_folder):
     assert manifest["versions"]["scikit-fem"] and manifest["end_utc"] >= manifest["start_utc"]
 
 
+def test_manifest_splits_the_wall_time_by_stage(run_folder):
+    out, _ = run_folder
+    manifest = json.loads((out / "manifest.json").read_text())
+    stages, tb = manifest["stage_times_s"], manifest["time_breakdown"]
+    for key in (
+        "geometry.build",
+        "engagement.analysis",
+        "segment.mesh",
+        "segment.assembly",
+        "segment.factor_solve",
+        "segment.stress_recovery",
+        "report.build",
+    ):
+        assert stages[key] > 0, key
+    total = sum(stages.values())
+    # the stages are disjoint parts of the run: they cannot add up to more than the wall
+    # time, and what is left untimed (config loading, summary writing) is small
+    assert total <= tb["wall_s"] * (1 + 1e-9)
+    assert tb["untimed_s"] < 0.1 * tb["wall_s"] + 1.0
+    solver = sum(v for k, v in stages.items() if k.split(".")[-1] in ("assembly", "factor_solve", "solve"))
+    assert tb["assembly_solve_s"] == pytest.approx(solver)
+    assert tb["assembly_solve_share"] == pytest.approx(solver / tb["wall_s"])
+    case = json.loads((out / "ctc" / "metrics.json").read_text())
+    assert sum(case["stage_times_s"].values()) == pytest.approx(case["wall_time_s"], rel=1e-6)
+
+
 def test_failed_case_is_recorded_not_hidden(run_folder):
     out, _ = run_folder
     with (out / "summary.csv").open() as fh:

@@ -57,9 +57,10 @@ def test_scalar_basis_gives_the_vector_numbering(mesh_name):
     assert np.array_equal(vec.element_dofs[1::2], 2 * sca.element_dofs + 1)
     Kv, Ks = assemble_stiffness(vec, E, NU), assemble_stiffness(sca, E, NU)
     assert abs(Kv - Ks).max() <= 1e-12 * abs(Kv).max()  # same sums in the same order
-    name = next(iter(mesh.boundaries)) if mesh.boundaries else None
-    if name is not None:
-        assert all(np.array_equal(a, b) for a, b in zip(boundary_dofs(vec, name), boundary_dofs(sca, name)))
+    mesh = mesh.with_boundaries({"upper": lambda x: x[1] > 0.5})
+    vec, sca = Basis(mesh, ElementVector(ElementTriP2())), Basis(mesh, ElementTriP2())
+    for a, b in zip(boundary_dofs(vec, "upper"), boundary_dofs(sca, "upper"), strict=True):
+        assert a.size > 0 and np.array_equal(a, b)
     assert np.allclose(rigid_body_modes(vec), rigid_body_modes(sca), rtol=0, atol=1e-14)
     u = np.random.default_rng(1).normal(size=vec.N)
     sv, ss = stresses(vec, u, E, NU), stresses(sca, u, E, NU)

@@ -230,3 +230,16 @@ def test_kinematics_math_imports_neither_gmsh_nor_matplotlib():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
+
+
+@pytest.mark.parametrize("module", [0.3, 0.5])
+def test_rack_halves_when_the_tip_line_passes_through_a_profile_point(module):
+    """The S-tooth's addendum arc starts exactly on the FS tip line (y = h_a): the cut
+    must not repeat that point (it made u non-increasing and crashed the m 0.5 case)."""
+    rack = build_stooth_rack(module)
+    ends = np.array([s.points[0, 1] for s in rack.segments])
+    assert np.any(np.isclose(ends, rack.addendum, rtol=0, atol=1e-12))  # the situation tested
+    fs, cs = rack_halves(rack, 0.01 * module)
+    for half in (fs, cs):
+        assert np.all(np.diff(half.lateral) > 0)
+        assert np.all(np.hypot(*np.diff(half.points, axis=0).T) > 1e-9 * module)
