@@ -34,7 +34,7 @@ from pipeline.fe.elasticity import (
     scatter_blocks,
     vector_element_dofs,
 )
-from pipeline.fe.solve import factorize
+from pipeline.fe.solve import pcg_jacobi
 
 logger = logging.getLogger(__name__)
 
@@ -166,7 +166,9 @@ def _project(nodal_basis: CellBasis, fields: list[np.ndarray]) -> list[np.ndarra
     rhs = np.column_stack(
         [np.bincount(dofs.T.ravel(), (Nw * f).sum(axis=2).ravel(), nodal_basis.N) for f in fields]
     )
-    x = np.asarray(factorize(M, "auto")(rhs)).reshape(rhs.shape)
+    # the P2 mass matrix is well conditioned after diagonal scaling: Jacobi-CG reaches
+    # 1e-10 in a few tens of iterations, several times faster than factorising it
+    x, _ = pcg_jacobi(M, rhs)
     return [x[:, k] for k in range(len(fields))]
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 from skfem import MeshTet1
 
+from pipeline.fe.solve import pcg_jacobi
 from pipeline.fe3d.elasticity import (
     NodeGraph,
     Quadrature,
@@ -96,34 +97,6 @@ def _strain_stress(G: np.ndarray, u_el: np.ndarray, lam: float, mu: float) -> np
         ],
         -1,
     )
-
-
-def pcg_jacobi(
-    M: sp.spmatrix, B: np.ndarray, rtol: float = 1e-10, maxiter: int = 500
-) -> tuple[np.ndarray, int]:
-    """Jacobi-preconditioned CG on all columns of B at once (independent recurrences).
-
-    Returns the solution (n, m) and the iterations of the slowest column.
-    """
-    d = M.diagonal()
-    X = np.zeros_like(B)
-    R = B.copy()
-    Z = R / d[:, None]
-    P = Z.copy()
-    rz = np.einsum("ij,ij->j", R, Z)
-    nb = np.maximum(np.sqrt(np.einsum("ij,ij->j", B, B)), np.finfo(float).tiny)
-    for it in range(1, maxiter + 1):
-        Q = M @ P
-        alpha = rz / np.maximum(np.einsum("ij,ij->j", P, Q), np.finfo(float).tiny)
-        X += P * alpha
-        R -= Q * alpha
-        if np.all(np.sqrt(np.einsum("ij,ij->j", R, R)) <= rtol * nb):
-            return X, it
-        Z = R / d[:, None]
-        rz_new = np.einsum("ij,ij->j", R, Z)
-        P = Z + P * (rz_new / np.maximum(rz, np.finfo(float).tiny))
-        rz = rz_new
-    raise RuntimeError(f"mass-matrix CG did not converge in {maxiter} iterations")
 
 
 @dataclass(frozen=True)

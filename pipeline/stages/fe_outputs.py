@@ -33,7 +33,9 @@ def write_solution_vtu(path: Path, sol: Solution) -> None:
         data[f"{case}_max_principal_mpa"] = np.asarray(s.max_principal)
         data[f"{case}_min_principal_mpa"] = np.asarray(s.min_principal)
         data[f"{case}_von_mises_mpa"] = np.asarray(s.von_mises)
-    meshio.write(path, meshio.Mesh(pts, cells, point_data=data), file_format="vtu")
+    # uncompressed binary: zlib took 0.7 s of a 0.75 s write on the default segment
+    # (20 MB instead of 33 MB); ParaView and pyvista read both
+    meshio.write(path, meshio.Mesh(pts, cells, point_data=data), file_format="vtu", compression=None)
 
 
 def write_samples_csv(path: Path, samples: dict) -> None:

@@ -100,3 +100,24 @@ def test_condensed_assembly_equals_slicing_the_full_matrix(vector):
         assert np.linalg.norm(K_II @ u - system.dirichlet_rhs) <= 1e-9 * np.linalg.norm(system.dirichlet_rhs)
     with pytest.raises(ValueError, match="Dirichlet"):
         assemble_condensed(basis, 206000.0, 0.3, D, g[:-1])
+
+
+def test_pcg_jacobi_solves_a_p2_mass_matrix_to_its_tolerance():
+    """The stress recovery's mass solve: every column to 1e-10 relative residual."""
+    from skfem import BilinearForm
+
+    from pipeline.fe.solve import pcg_jacobi
+
+    basis = Basis(MeshTri.init_circle(3), ElementTriP2())
+    M = BilinearForm(lambda u, v, w: u * v).assemble(basis)
+    B = np.random.default_rng(5).normal(size=(basis.N, 4))
+    X, its = pcg_jacobi(M, B)
+    assert 0 < its < 200  # diagonal scaling bounds cond(M) independently of h
+    res = np.linalg.norm(M @ X - B, axis=0) / np.linalg.norm(B, axis=0)
+    assert np.all(res <= 1e-10)
+    from scipy.sparse.linalg import spsolve
+
+    ref = spsolve(M.tocsc(), B)
+    assert np.allclose(X, ref, rtol=0, atol=1e-7 * np.abs(ref).max())
+    with pytest.raises(RuntimeError, match="did not converge"):
+        pcg_jacobi(M, B, maxiter=2)
