@@ -19,6 +19,7 @@ from pipeline.errors import OutputError
 from pipeline.report import charts, engagement, figures, inputs, paper, tables, threed, validation
 from pipeline.report.data import LOAD_CASE_LABELS, RunData, read_run
 from pipeline.report.pictures import render_pictures
+from pipeline.report.pictures3d import render_pictures_3d
 from pipeline.report.refs import references
 
 logger = logging.getLogger(__name__)
@@ -136,8 +137,12 @@ def _cycle_notes(run: RunData) -> list[str]:
     return out
 
 
-def context(run: RunData, pictures: dict) -> dict:
-    """Everything the template shows, as plain values, tables and base64 images."""
+def context(run: RunData, pictures: dict, pictures_3d: dict | None = None) -> dict:
+    """Everything the template shows, as plain values, tables and base64 images.
+
+    ``pictures`` and ``pictures_3d`` are :func:`pipeline.report.pictures.render_pictures`
+    and :func:`pipeline.report.pictures3d.render_pictures_3d` (None: no 3D segment).
+    """
     fe = run.config.get("fe", {})
     failed = [
         {"case": c.name, "error": c.row.get("error", "no error message")} for c in run.cases if not c.ok
@@ -180,6 +185,13 @@ def context(run: RunData, pictures: dict) -> dict:
         "t_stiffness": tables.stiffness_table(run),
         "stiffness_comment": STIFFNESS_COMMENT,
         "t_3d": threed.threed_table(run),
+        "physics_3d": threed.physics_3d(run),
+        "fig_fillet_3d": threed.fig_fillet_line(run),
+        "pictures_3d": pictures_3d or {"clim": {}, "items": [], "notes": []},
+        "clims_3d": [
+            (LOAD_CASE_LABELS[lc], f"{lo:g} to {hi:g} MPa")
+            for lc, (lo, hi) in (pictures_3d or {}).get("clim", {}).items()
+        ],
         "t_engagement": engagement.engagement_table(run),
         "fig_backlash": engagement.backlash_figure(run),
         "engagement_pictures": engagement.case_pictures(run),
@@ -233,8 +245,15 @@ def build_report(folder: str | Path) -> Path:
     run = read_run(folder)
     pictures = render_pictures(run)
     t_pictures = time.perf_counter() - t0
-    ctx = context(run, pictures)
-    ctx["build_time"] = f"{time.perf_counter() - t0:.1f} s (stress pictures {t_pictures:.1f} s)"
+    pictures_3d, extra = None, ""
+    if threed.has_3d(run):
+        t1 = time.perf_counter()
+        pictures_3d = render_pictures_3d(run)
+        t_3d = time.perf_counter() - t1
+        extra = f", 3D pictures {t_3d:.1f} s"
+        logger.info("3D stress pictures rendered in %.1f s", t_3d)
+    ctx = context(run, pictures, pictures_3d)
+    ctx["build_time"] = f"{time.perf_counter() - t0:.1f} s (stress pictures {t_pictures:.1f} s{extra})"
     html = _environment().get_template("report.html.j2").render(**ctx)
     total = time.perf_counter() - t0
     out = run.folder / "report.html"

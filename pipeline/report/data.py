@@ -3,8 +3,10 @@
 The report is rebuilt from the folder alone: ``summary.json`` (one row per case),
 ``resolved_config.json``, ``manifest.json`` and per case ``metrics.json``,
 ``profile.json``, ``rack.csv``, ``tooth.csv``, ``root_stress.csv``,
-``ring_root_stress.csv`` (with the ring), ``solution.vtu`` and, where the kinematics
-stage ran, ``engagement.json`` / ``engagement.csv``.  Missing optional files leave
+``ring_root_stress.csv`` (with the ring), ``solution.vtu``, where the kinematics
+stage ran ``engagement.json`` / ``engagement.csv`` and, where the 3D segment ran
+(``metrics.json`` has ``fe3d``), ``solution_3d.vtu``, ``root_stress_3d.csv``,
+``fillet_line_3d.csv`` and the 3D stage's ``stress_3d_<load case>.png``.  Missing optional files leave
 the matching part of the report empty with a note; a missing or unreadable
 ``summary.json`` is an error.
 """
@@ -53,6 +55,14 @@ class CaseData:
         ``ring_root_stress.csv`` (MPa, mm, deg).
     vtu : Path or None
         ``solution.vtu`` if present.
+    root_3d, fillet_3d : dict of str -> ndarray, or None
+        Columns of ``root_stress_3d.csv`` (every root point x section) and of
+        ``fillet_line_3d.csv`` (per section z: the central tooth's largest root
+        tension per load case and where it sits), MPa, mm; None without the 3D segment.
+    vtu_3d : Path or None
+        ``solution_3d.vtu`` if present.
+    pictures_3d : dict of str -> Path
+        Load case -> the 3D stage's own ``stress_3d_<load case>.png``, where present.
     missing : tuple of str
         Names of expected files that were not found.
     """
@@ -69,6 +79,10 @@ class CaseData:
     root: dict | None = None
     ring_root: dict | None = None
     vtu: Path | None = None
+    root_3d: dict | None = None
+    fillet_3d: dict | None = None
+    vtu_3d: Path | None = None
+    pictures_3d: dict = field(default_factory=dict)
     missing: tuple[str, ...] = ()
 
     @property
@@ -171,6 +185,19 @@ def _xy(path: Path) -> np.ndarray:
     return np.column_stack([cols["x_mm"], cols["y_mm"]])
 
 
+def _read_3d(folder: Path, opt) -> dict:
+    """The 3D segment's files of one case (``opt`` notes the missing ones)."""
+    kw: dict = {"vtu_3d": opt("solution_3d.vtu")}
+    if (p := opt("root_stress_3d.csv")) is not None:
+        kw["root_3d"] = read_columns(p)
+    if (p := opt("fillet_line_3d.csv")) is not None:
+        kw["fillet_3d"] = read_columns(p)
+    kw["pictures_3d"] = {
+        lc: folder / f"stress_3d_{lc}.png" for lc in LOAD_CASES if (folder / f"stress_3d_{lc}.png").is_file()
+    }
+    return kw
+
+
 def read_case(folder: Path, row: dict) -> CaseData:
     """One case folder; files of a failed case are read where they exist."""
     missing: list[str] = []
@@ -201,6 +228,8 @@ def read_case(folder: Path, row: dict) -> CaseData:
     if (folder / "engagement.json").is_file():
         kw["engagement"] = _read_json(folder / "engagement.json", required=True)
     kw["has_engagement_csv"] = (folder / "engagement.csv").is_file()
+    if metrics is not None and "fe3d" in metrics:
+        kw.update(_read_3d(folder, opt))
     return CaseData(name=str(row["case"]), row=row, folder=folder, missing=tuple(missing) if ok else (), **kw)
 
 

@@ -25,7 +25,7 @@ OVER = "magenta"
 UNDER = "#808080"
 
 
-def _quiet_vtk() -> None:
+def quiet_vtk() -> None:
     try:
         import vtk
 
@@ -50,8 +50,17 @@ def common_clim(run: RunData, load_case: str, fields: list) -> tuple[float, floa
         for c in run.ok_cases
         if c.metrics["root_stress"][load_case].get("max_tension_mpa") is not None
     ]
+    return clim_from(conv, fields)
+
+
+def clim_from(tops: list[float], fields: list) -> tuple[float, float]:
+    """Rounded colour range from the root maxima ``tops`` (MPa) and the fields shown.
+
+    Upper end: the largest of ``tops``, or without any the largest 99.5th percentile
+    of the fields; lower end: the fields' minimum, no lower than -0.4 times the upper end.
+    """
     vals = [np.asarray(f) for f in fields]
-    hi = max(conv) if conv else max(float(np.percentile(v, 99.5)) for v in vals)
+    hi = max(tops) if tops else max(float(np.percentile(v, 99.5)) for v in vals)
     lo = max(min(float(v.min()) for v in vals), -0.4 * hi)
     step = 10.0 ** np.floor(np.log10(max(hi - lo, 1e-9))) / 20
     return float(np.floor(lo / step) * step), float(np.ceil(hi / step) * step)
@@ -78,7 +87,7 @@ class _Scene:
     def __init__(self, path, size=(1500, 420)):
         import pyvista as pv
 
-        _quiet_vtk()
+        quiet_vtk()
         grid = pv.read(path)
         self.surface = grid.extract_surface(nonlinear_subdivision=2, algorithm="dataset_surface")
         self.bounds = self.surface.bounds

@@ -1,14 +1,45 @@
-"""2D against 3D root stress per profile, when a run had ``[fe3d] enabled = true``."""
+"""The report's 3D section, when a run had ``[fe3d] enabled = true``.
+
+- :func:`threed_table`: central-tooth root stress, 2D finest level against the 3D
+  mid-plane and the 3D maximum over the face width.
+- :func:`fig_fillet_line`: the largest root tension of the central tooth at every
+  section z across the face width (``fillet_line_3d.csv``) against the 2D value.
+- the stress pictures: :func:`pipeline.report.pictures3d.render_pictures_3d`.
+"""
 
 from __future__ import annotations
 
-from pipeline.report.data import LOAD_CASE_LABELS, RunData
+import logging
+
+import numpy as np
+
+from pipeline.report.data import LOAD_CASE_LABELS, LOAD_CASES, CaseData, RunData
+from pipeline.report.figures import case_colors, plt, to_base64
 from pipeline.report.fmt import Table, num
+
+logger = logging.getLogger(__name__)
+
+#: Load cases pictured in 3D: the reported one, and the tooth load, which is where
+#: 3D differs from 2D (load spread and end faces); the WG part is nearly uniform in z.
+PICTURE_CASES_3D = ("combined", "tooth_load")
+
+
+def cases_3d(run: RunData) -> list[CaseData]:
+    return [c for c in run.ok_cases if "fe3d" in c.metrics]
+
+
+def has_3d(run: RunData) -> bool:
+    """True if any case that ran has 3D results (``metrics.json`` ``fe3d``)."""
+    return bool(cases_3d(run))
+
+
+def _plane(run: RunData) -> str:
+    return f"plane {run.config.get('fe', {}).get('plane', 'stress')}"
 
 
 def threed_table(run: RunData) -> Table | None:
     """Central-tooth root stress: 2D finest level against the 3D mid-plane and 3D maximum."""
-    cases = [c for c in run.ok_cases if "fe3d" in c.metrics]
+    cases = cases_3d(run)
     if not cases:
         return None
     t = Table(
@@ -50,3 +81,99 @@ def threed_table(run: RunData) -> Table | None:
         "(the free end faces are the only plane-stress-like part); see issue 5's 3D-vs-2D check."
     )
     return t
+
+
+def physics_3d(run: RunData) -> list[str]:
+    """The 3D model statements of the cases (one per distinct text)."""
+    return [t for t in dict.fromkeys(c.metrics["fe3d"].get("physics", "") for c in cases_3d(run)) if t]
+
+
+def max_3d(case: CaseData, lc: str) -> dict:
+    return case.metrics["fe3d"]["root_stress"].get(lc, {})
+
+
+def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
+    """Root tension along the fillet line across the face width, per load case.
+
+    Returns
+    -------
+    (str, str) or None
+        Base64 PNG and its caption; None if no case has ``fillet_line_3d.csv``.
+    """
+    cases = [c for c in cases_3d(run) if c.fillet_3d is not None and "z_mm" in c.fillet_3d]
+    if not cases:
+        return None
+    colors = case_colors(run)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), sharex=True)
+    for ax, lc in zip(axes, LOAD_CASES, strict=True):
+        for c in cases:
+            z, s1 = c.fillet_3d["z_mm"], c.fillet_3d.get(f"{lc}_max_tension_mpa")
+            if s1 is None:
+                continue
+            col = colors[c.name]
+            ax.plot(z, s1, color=col, lw=1.5, marker="o", ms=3, label=f"{c.name} ({c.family})")
+            two = c.metrics["root_stress"][lc].get("max_tension_mpa_finest_level")
+            if two is not None:
+                ax.axhline(two, color=col, ls="--", lw=1.0)
+            k = int(np.argmax(s1))
+            ax.plot(z[k], s1[k], marker="*", ms=14, mfc=col, mec="k", mew=0.8, ls="none")
+        ax.set_title(LOAD_CASE_LABELS[lc], fontsize=10)
+        ax.set_xlabel("axial position z [mm] (0 = mid-plane)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("central-tooth max principal root stress [MPa]")
+    handles, labels = axes[-1].get_legend_handles_labels()
+    style = [
+        plt.Line2D([], [], color="0.3", lw=1.5, marker="o", ms=3),
+        plt.Line2D([], [], color="0.3", ls="--", lw=1.0),
+        plt.Line2D([], [], color="0.3", marker="*", ms=12, mec="k", ls="none"),
+    ]
+    words = ["3D, largest root tension at each section", f"2D ({_plane(run)}, finest level)", "3D maximum"]
+    fig.legend(handles + style, labels + words, loc="lower center", ncol=len(handles) + 3, frameon=False)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    tops = []
+    for c in cases:
+        e = max_3d(c, "combined")
+        if e.get("max_tension_mpa") is not None:
+            tops.append(f"{c.name} {e['max_tension_mpa']:.1f} MPa at z = {e['max_tension_z_mm']:.2f} mm")
+    caption = (
+        "Root stress along the fillet line across the face width (fillet_line_3d.csv): at each of the "
+        "3D sections z, the largest maximum principal stress [MPa] on the central tooth's root (fillet, "
+        "root land and lower flank of both sides) for each load case; dashed: the 2D value of the same "
+        f"case ({_plane(run)}, finest mesh level); stars: the 3D maximum. Combined case maxima: "
+        + "; ".join(tops)
+        + "."
+        + "".join(_side_notes(c) for c in cases)
+    )
+    return to_base64(fig), caption
+
+
+def _side_notes(case: CaseData) -> str:
+    """Where the combined maximum sits across z, if not on one side and segment throughout."""
+    f = case.fillet_3d
+    if "combined_side" not in f or "combined_segment" not in f:
+        return ""
+    where = [f"{s} {g}" for s, g in zip(f["combined_side"], f["combined_segment"], strict=True)]
+    if len(set(where)) == 1:
+        return ""
+    counts = sorted(((where.count(w), w) for w in set(where)), reverse=True)
+    listed = ", ".join(f"{w} ({n} of {len(where)} sections)" for n, w in counts)
+    return f" {case.name}: the combined maximum moves across z between {listed}."
+
+
+def critical_point_3d(case: CaseData, lc: str) -> np.ndarray | None:
+    """(x, y, z) of the central tooth's root maximum of one load case, mm (root_stress_3d.csv)."""
+    e, r = max_3d(case, lc), case.root_3d
+    if r is None or e.get("max_tension_mpa") is None or f"{lc}_s1" not in r:
+        return None
+    at = e["max_tension_at"]
+    sel = np.flatnonzero(
+        (r["side"] == at["side"])
+        & (r["segment"] == at["segment"])
+        & (np.abs(r["z_mm"] - e["max_tension_z_mm"]) < 1e-6)
+    )
+    if not len(sel):
+        return None
+    # the CSV keeps 9 digits: the row whose stress and radius match the summary's maximum
+    miss = np.abs(r[f"{lc}_s1"][sel] - e["max_tension_mpa"]) + np.abs(r["r_mm"][sel] - at["radius_mm"])
+    i = sel[np.argmin(miss)]
+    return np.array([r["x_mm"][i], r["y_mm"][i], r["z_mm"][i]])

@@ -28,7 +28,7 @@ CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 def results(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("report") / "small"
     rc = main(["run", str(CONFIGS / "small.toml"), "--out", str(out), "--no-ring"])
-    assert rc in (0, 1)  # 1: a case failed; the report must still be there
+    assert rc == 0  # every family of the small config runs (failed cases: the test below)
     return out
 
 
@@ -78,10 +78,22 @@ def test_report_shows_the_summary_numbers(results):
         assert num(r["tooth_stiffness_n_per_mm_um"], ".4g") in _table(html, "tab-stiffness")
     for text in ("ISO 53:1998", "US 4,823,638", "ISO 6336-3:2006", "Shigley", "US 5,458,023"):
         assert text in html
-    assert "not computed yet" in _table(html, "tab-paper")  # no engagement.csv in these folders
+    paper = _table(html, "tab-paper")
+    for r in _rows(results):  # our contact ratio comes from each case's engagement.json
+        eng = json.loads((results / r["case"] / "engagement.json").read_text(encoding="utf-8"))
+        assert num(eng["contact_ratio_drive"], ".2f") in paper
     assert "--no-ring" in html  # the stress cycle says why it is missing
     for head in re.findall(r"<th>(.*?)</th>", _table(html, "tab-iso-lewis")):
         assert head == "case" or "[" in head  # units in every column header
+
+
+def test_a_2d_only_run_has_no_3d_section(results):
+    # The 3D section (table, fillet line, pictures) appears only with [fe3d] enabled
+    # (test_report_3d.py); without it the report reads no 3D file and says nothing of it.
+    html = _html(results)
+    assert 'id="threed"' not in html and 'id="tab-3d"' not in html
+    assert 'id="fig-3d' not in html and "fillet_line_3d.csv" not in html
+    assert "solution_3d.vtu" not in html and "3D segment" not in html
 
 
 def test_report_command_rebuilds_the_report_from_the_folder_alone(results, tmp_path, capsys):
