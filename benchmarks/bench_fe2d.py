@@ -235,9 +235,7 @@ def export_levels(out: Path, repeat: int = 3, backend: str = "auto") -> None:
                 "area_mm2": area,
             }
         )
-        print(
-            f"{k:>5d} {n:>8d} {best[0]:7.2f} {best[1]:8.2f} {best[2]:7.2f} {best[3]:7.2f} {sum(best):7.2f}"
-        )
+        print(f"{k:>5d} {n:>8d} {best[0]:7.2f} {best[1]:8.2f} {best[2]:7.2f} {best[3]:7.2f} {sum(best):7.2f}")
     meta = {
         "problem": "plane stress, vector P2, Dirichlet = Kirchhoff WG displacement on bore + cut_left + cut_right",
         "E_mpa": cfg.youngs_modulus_mpa,

@@ -82,29 +82,43 @@ def critical_point(case: CaseData) -> np.ndarray | None:
 
 
 class _Scene:
-    """One off-screen plotter per case: surface, mesh edges and a reusable camera."""
+    """One off-screen plotter per case: surface, mesh edges and a reusable camera.
 
-    def __init__(self, path, size=(1500, 420)):
+    The whole-segment view draws the surface with each curved (P2) triangle split in
+    four; the close-ups draw only the cells within ``local_mm`` of ``point``, split
+    in sixteen and with their edges, so the software renderer does not rasterise
+    every edge of the mesh for a view that shows a few hundred of them.
+    """
+
+    def __init__(self, path, point=None, local_mm: float | None = None, size=(1500, 420)):
         import pyvista as pv
 
         quiet_vtk()
         grid = pv.read(path)
-        self.surface = grid.extract_surface(nonlinear_subdivision=2, algorithm="dataset_surface")
+        self.surface = grid.extract_surface(nonlinear_subdivision=1, algorithm="dataset_surface")
         self.bounds = self.surface.bounds
         self.plotter = pv.Plotter(off_screen=True, window_size=list(size))
         self.plotter.set_background("white")
-        self.actor = self.plotter.add_mesh(
-            self.surface,
-            scalars=self.surface.point_data.keys()[0],
-            cmap=CMAP,
-            above_color=OVER,
-            below_color=UNDER,
-            show_scalar_bar=False,
-            lighting=False,
-            n_colors=256,
-        )
+        style = {
+            "cmap": CMAP,
+            "above_color": OVER,
+            "below_color": UNDER,
+            "show_scalar_bar": False,
+            "lighting": False,
+            "n_colors": 256,
+        }
+        name = self.surface.point_data.keys()[0]
+        self.actor = self.plotter.add_mesh(self.surface, scalars=name, **style)
+        if point is not None and local_mm:
+            x, y = float(point[0]), float(point[1])
+            box = (x - local_mm, x + local_mm, y - local_mm, y + local_mm, -1.0, 1.0)
+            near = grid.extract_cells(grid.find_cells_within_bounds(box))
+            local = near.extract_surface(nonlinear_subdivision=2, algorithm="dataset_surface")
+        else:
+            near, local = grid, grid.extract_surface(nonlinear_subdivision=2, algorithm="dataset_surface")
+        self.local = self.plotter.add_mesh(local, scalars=name, **style)
         self.edges = self.plotter.add_mesh(
-            grid.extract_all_edges(), color="black", opacity=0.25, line_width=1
+            near.extract_all_edges(), color="black", opacity=0.25, line_width=1
         )
         self.plotter.view_xy()
         self.plotter.enable_parallel_projection()
@@ -116,8 +130,11 @@ class _Scene:
         """Render; returns (image, extent [x0, x1, y0, y1] in mm)."""
         p = self.plotter
         p.window_size = list(size)
-        self.actor.mapper.array_name = scalars
-        self.actor.mapper.scalar_range = clim
+        for actor in (self.actor, self.local):
+            actor.mapper.array_name = scalars
+            actor.mapper.scalar_range = clim
+        self.actor.SetVisibility(not edges)  # close-ups: the fine local surface and its edges
+        self.local.SetVisibility(edges)
         self.edges.SetVisibility(edges)
         cx, cy = float(centre[0]), float(centre[1])
         p.camera.focal_point = (cx, cy, 0.0)
@@ -200,7 +217,10 @@ def render_pictures(run: RunData) -> dict:
     if not cases:
         return out
     try:
-        scenes = {c.name: _Scene(c.vtu) for c in cases}
+        scenes = {}
+        for c in cases:  # the close-ups (at most 0.3 m half height) need cells within ~0.45 m
+            m = float(c.profile.get("module_mm", 1.0)) if c.profile else 1.0
+            scenes[c.name] = _Scene(c.vtu, critical_point(c), 0.45 * m)
     except Exception as exc:  # no OpenGL context: the report goes on without pictures
         logger.warning("stress pictures not rendered: %s", exc)
         out["notes"].append(f"stress pictures not rendered: {type(exc).__name__}: {exc}")

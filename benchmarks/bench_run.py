@@ -1,0 +1,64 @@
+"""Wall time of a comparison run split by stage, and the assembly + solve share.
+
+    python benchmarks/bench_run.py                       # configs/compare.toml (~1 min)
+    python benchmarks/bench_run.py configs/small.toml --no-ring
+
+Runs ``python -m pipeline run CONFIG --out <tmp>`` in a fresh interpreter (so import
+time counts, as for a user), then prints the manifest's ``stage_times_s`` grouped by
+part, each part's share of the wall time, and the share of assembly + solve (what
+:mod:`pipeline.timing` counts as solver work).  The results folder is deleted
+afterwards unless ``--keep`` is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("config", nargs="?", default="configs/compare.toml", type=Path)
+    parser.add_argument("--no-ring", action="store_true")
+    parser.add_argument("--keep", action="store_true", help="keep the results folder")
+    args = parser.parse_args(argv)
+    tmp = Path(tempfile.mkdtemp(prefix="bench_run_"))
+    out = tmp / "run"
+    cmd = [sys.executable, "-m", "pipeline", "run", str(args.config), "--out", str(out)]
+    cmd += ["--no-ring"] if args.no_ring else []
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    wall_process = time.perf_counter() - t0
+    if proc.returncode not in (0, 1):
+        print(proc.stdout[-2000:], proc.stderr[-2000:])
+        return proc.returncode
+    manifest = json.loads((out / "manifest.json").read_text())
+    stages, tb = manifest["stage_times_s"], manifest["time_breakdown"]
+    wall = tb["wall_s"]
+    print(f"{args.config}: process {wall_process:.1f} s (incl. interpreter and imports), run {wall:.1f} s\n")
+    print(f"{'stage':34s} {'s':>7s} {'% wall':>7s}")
+    for part in sorted(tb["parts_s"], key=lambda p: -tb["parts_s"][p]):
+        print(f"{part:34s} {tb['parts_s'][part]:7.2f} {100 * tb['parts_s'][part] / wall:6.1f}%")
+        for key, v in sorted(stages.items(), key=lambda kv: -kv[1]):
+            if key.split(".")[0] == part:
+                print(f"  {key:32s} {v:7.2f} {100 * v / wall:6.1f}%")
+    print(f"{'untimed':34s} {tb['untimed_s']:7.2f} {100 * tb['untimed_s'] / wall:6.1f}%")
+    print(
+        f"\nassembly + solve {tb['assembly_solve_s']:.2f} s = {100 * tb['assembly_solve_share']:.1f} % of the run; "
+        f"overhead {100 * tb['overhead_share']:.1f} %"
+    )
+    if args.keep:
+        print(f"results kept in {out}")
+    else:
+        shutil.rmtree(tmp)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
