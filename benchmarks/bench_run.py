@@ -27,11 +27,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("config", nargs="?", default="configs/compare.toml", type=Path)
     parser.add_argument("--no-ring", action="store_true")
     parser.add_argument("--keep", action="store_true", help="keep the results folder")
+    parser.add_argument("--jobs", type=int, default=None, help="passed to run (default: run's default)")
     args = parser.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="bench_run_"))
     out = tmp / "run"
     cmd = [sys.executable, "-m", "pipeline", "run", str(args.config), "--out", str(out)]
     cmd += ["--no-ring"] if args.no_ring else []
+    cmd += ["--jobs", str(args.jobs)] if args.jobs else []
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     wall_process = time.perf_counter() - t0
@@ -41,16 +43,22 @@ def main(argv: list[str] | None = None) -> int:
     manifest = json.loads((out / "manifest.json").read_text())
     stages, tb = manifest["stage_times_s"], manifest["time_breakdown"]
     wall = tb["wall_s"]
-    print(f"{args.config}: process {wall_process:.1f} s (incl. interpreter and imports), run {wall:.1f} s\n")
-    print(f"{'stage':34s} {'s':>7s} {'% wall':>7s}")
+    basis = wall if tb["jobs"] == 1 else tb["work_s"]
+    print(
+        f"{args.config}: process {wall_process:.1f} s (incl. interpreter and imports), run {wall:.1f} s "
+        f"with {tb['jobs']} job(s), summed stage times {tb['work_s']:.1f} s; shares of the {tb['share_of']}\n"
+    )
+    print(f"{'stage':34s} {'s':>7s} {'share':>7s}")
     for part in sorted(tb["parts_s"], key=lambda p: -tb["parts_s"][p]):
-        print(f"{part:34s} {tb['parts_s'][part]:7.2f} {100 * tb['parts_s'][part] / wall:6.1f}%")
+        print(f"{part:34s} {tb['parts_s'][part]:7.2f} {100 * tb['parts_s'][part] / basis:6.1f}%")
         for key, v in sorted(stages.items(), key=lambda kv: -kv[1]):
             if key.split(".")[0] == part:
-                print(f"  {key:32s} {v:7.2f} {100 * v / wall:6.1f}%")
-    print(f"{'untimed':34s} {tb['untimed_s']:7.2f} {100 * tb['untimed_s'] / wall:6.1f}%")
+                print(f"  {key:32s} {v:7.2f} {100 * v / basis:6.1f}%")
+    if tb["untimed_s"] is not None:
+        print(f"{'untimed':34s} {tb['untimed_s']:7.2f} {100 * tb['untimed_s'] / basis:6.1f}%")
     print(
-        f"\nassembly + solve {tb['assembly_solve_s']:.2f} s = {100 * tb['assembly_solve_share']:.1f} % of the run; "
+        f"\nassembly + solve {tb['assembly_solve_s']:.2f} s = {100 * tb['assembly_solve_share']:.1f} % of the "
+        f"{tb['share_of']}; "
         f"overhead {100 * tb['overhead_share']:.1f} %"
     )
     if args.keep:

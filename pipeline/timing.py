@@ -62,17 +62,28 @@ def merge(parts: list[Mapping[str, float]]) -> dict[str, float]:
     return out
 
 
-def breakdown(seconds: Mapping[str, float], wall: float) -> dict:
-    """Totals per part and the assembly + solve share of ``wall`` [s]."""
+def breakdown(seconds: Mapping[str, float], wall: float, jobs: int = 1) -> dict:
+    """Totals per part and the assembly + solve share [s].
+
+    Serial runs (``jobs`` = 1): shares of the wall time, and what no stage timed
+    (imports, config, summary) is ``untimed_s``.  Parallel runs: the cases overlap,
+    so the shares are of the summed stage times (the work done) and the wall time is
+    reported beside them.
+    """
     parts: dict[str, float] = {}
     for k, v in seconds.items():
         parts[k.split(".")[0]] = parts.get(k.split(".")[0], 0.0) + v
     solver = solver_seconds(seconds)
+    work = sum(seconds.values())
+    basis = wall if jobs == 1 else work
     return {
         "wall_s": wall,
+        "jobs": jobs,
+        "work_s": work,
+        "share_of": "wall time" if jobs == 1 else "summed stage times (cases ran in parallel)",
         "assembly_solve_s": solver,
-        "assembly_solve_share": solver / wall if wall > 0 else None,
-        "overhead_share": 1.0 - solver / wall if wall > 0 else None,
-        "untimed_s": max(wall - sum(seconds.values()), 0.0),
+        "assembly_solve_share": solver / basis if basis > 0 else None,
+        "overhead_share": 1.0 - solver / basis if basis > 0 else None,
+        "untimed_s": max(wall - work, 0.0) if jobs == 1 else None,
         "parts_s": parts,
     }

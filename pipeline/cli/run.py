@@ -15,7 +15,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from pipeline.config import load_config
-from pipeline.errors import OutputError
+from pipeline.errors import ConfigError, OutputError
 from pipeline.results import check_new
 
 
@@ -29,6 +29,12 @@ def add_parser(sub) -> None:
         help="new results folder (must not exist); default results/<UTC timestamp>-<config name>",
     )
     p.add_argument("--no-ring", action="store_true", help="skip the whole-ring model (no stress cycle)")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="cases run at once in worker processes (default: one per core, 1 with [fe3d] enabled)",
+    )
     p.set_defaults(func=run)
 
 
@@ -63,9 +69,11 @@ def _atomic_json(path: Path, data: dict) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline import export
-    from pipeline.stages.run import run_all
+    from pipeline.stages.run import default_jobs, run_all
 
     cfg = load_config(args.config)
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigError(f"--jobs: {args.jobs} is not allowed; give a whole number >= 1")
     start = datetime.now(UTC)
     out = args.out or Path("results") / f"{start.strftime('%Y%m%dT%H%M%SZ')}-{cfg.name}"
     check_new(out)
@@ -97,7 +105,16 @@ def run(args: argparse.Namespace) -> int:
         logging.getLogger("pipeline.run").info("%s: %s", case, stage)
 
     try:
-        rows = run_all(cfg, out, progress, with_ring=not args.no_ring)
+        jobs = args.jobs if args.jobs is not None else default_jobs(cfg)
+        manifest["jobs"] = jobs
+        rows = run_all(
+            cfg,
+            out,
+            progress,
+            with_ring=not args.no_ring,
+            jobs=jobs,
+            t0=time.time() - (time.perf_counter() - t0),
+        )
         export.write_json(out / "summary.json", {"cases": rows})
         keys = list(dict.fromkeys(k for r in rows for k in r))
         with (out / "summary.csv").open("w", newline="", encoding="utf-8") as fh:
@@ -129,7 +146,9 @@ def run(args: argparse.Namespace) -> int:
         if "stage_times_s" in manifest:
             from pipeline.timing import breakdown
 
-            manifest["time_breakdown"] = breakdown(manifest["stage_times_s"], manifest["wall_time_s"])
+            manifest["time_breakdown"] = breakdown(
+                manifest["stage_times_s"], manifest["wall_time_s"], manifest.get("jobs", 1)
+            )
         root.removeHandler(handler)
         handler.close()
         _atomic_json(out / "manifest.json", manifest)
@@ -173,6 +192,7 @@ def _print_summary(rows: list[dict], out: Path, times: dict | None = None) -> No
     if times:
         parts = ", ".join(f"{k} {v:.1f}" for k, v in sorted(times["parts_s"].items(), key=lambda kv: -kv[1]))
         print(
-            f"wall {times['wall_s']:.1f} s, of which assembly + solve {times['assembly_solve_s']:.1f} s "
-            f"({100 * times['assembly_solve_share']:.0f} %); by part [s]: {parts} (manifest.json: stage_times_s)"
+            f"wall {times['wall_s']:.1f} s with {times['jobs']} job(s); work {times['work_s']:.1f} s, of which "
+            f"assembly + solve {times['assembly_solve_s']:.1f} s ({100 * times['assembly_solve_share']:.0f} % of "
+            f"the {times['share_of']}); by part [s]: {parts} (manifest.json: stage_times_s)"
         )

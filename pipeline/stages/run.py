@@ -8,6 +8,7 @@ summary row per case.  A failing case is recorded with its error; the others run
 from __future__ import annotations
 
 import logging
+import os
 import time
 import traceback
 from pathlib import Path
@@ -236,28 +237,103 @@ def _row(res, est, k_tooth, k_mesh) -> dict:
     return row
 
 
-def run_all(cfg: RunConfig, folder: Path, progress, with_ring: bool = True) -> list[dict]:
-    """Run every case; a failing case becomes a row with its error."""
-    rows = []
+def _case_row(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring: bool) -> dict:
+    """One case's summary row; a failing case becomes a row with its error."""
+    try:
+        return {"status": "ok", **run_case(case, cfg, folder, progress, with_ring)}
+    except PipelineError as exc:
+        progress(case.name, f"FAILED: {exc}")
+        return {"case": case.name, "family": case.profile.family, "status": "failed", "error": str(exc)}
+    except Exception as exc:  # a bug must not take the other cases down
+        logger.error("case %s crashed:\n%s", case.name, traceback.format_exc())
+        progress(case.name, f"FAILED: {type(exc).__name__}: {exc}")
+        return {
+            "case": case.name,
+            "family": case.profile.family,
+            "status": "failed",
+            "error": f"{type(exc).__name__}: {exc}",
+        }
+
+
+def default_jobs(cfg: RunConfig) -> int:
+    """Cases run at once by default: one per core, one at a time with the 3D model
+    (its memory check assumes it has the machine to itself)."""
+    if cfg.fe3d.enabled:
+        return 1
+    return max(1, min(len(cfg.cases), os.cpu_count() or 1))
+
+
+def run_all(
+    cfg: RunConfig, folder: Path, progress, with_ring: bool = True, jobs: int = 1, t0: float | None = None
+) -> list[dict]:
+    """Run every case (``jobs`` at a time in worker processes); rows in config order.
+
+    With ``jobs`` > 1 each worker gets cpu_count // jobs BLAS threads, so the cases'
+    direct solvers do not oversubscribe the cores; the numbers do not depend on it
+    (each case is computed exactly as in a serial run).
+    """
     for case in cfg.cases:
-        d = folder / case.name
-        d.mkdir()
-        try:
-            rows.append({"status": "ok", **run_case(case, cfg, d, progress, with_ring)})
-        except PipelineError as exc:
-            rows.append(
-                {"case": case.name, "family": case.profile.family, "status": "failed", "error": str(exc)}
-            )
-            progress(case.name, f"FAILED: {exc}")
-        except Exception as exc:  # a bug must not take the other cases down
-            logger.error("case %s crashed:\n%s", case.name, traceback.format_exc())
-            rows.append(
-                {
-                    "case": case.name,
-                    "family": case.profile.family,
-                    "status": "failed",
-                    "error": f"{type(exc).__name__}: {exc}",
-                }
-            )
-            progress(case.name, f"FAILED: {type(exc).__name__}: {exc}")
-    return rows
+        (folder / case.name).mkdir()
+    jobs = max(1, min(jobs, len(cfg.cases)))
+    if jobs == 1:
+        return [_case_row(case, cfg, folder / case.name, progress, with_ring) for case in cfg.cases]
+    return _run_parallel(cfg, folder, progress, with_ring, jobs, time.time() if t0 is None else t0)
+
+
+_BLAS_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _run_parallel(
+    cfg: RunConfig, folder: Path, progress, with_ring: bool, jobs: int, t0: float
+) -> list[dict]:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    threads = str(max(1, (os.cpu_count() or 1) // jobs))
+    saved = {k: os.environ.get(k) for k in _BLAS_THREAD_VARS}
+    os.environ.update({k: threads for k in _BLAS_THREAD_VARS})  # inherited by the spawned workers
+    rows: list[dict | None] = [None] * len(cfg.cases)
+    try:
+        # spawn, not fork: gmsh, VTK and the BLAS thread pools are not fork-safe
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = {
+                pool.submit(_worker, i, cfg, str(folder), with_ring, t0): i for i in range(len(cfg.cases))
+            }
+            for fut, i in futures.items():
+                case = cfg.cases[i]
+                try:
+                    rows[i] = fut.result()
+                except BrokenProcessPool as exc:  # a worker died (e.g. out of memory)
+                    progress(case.name, f"FAILED: worker process died ({exc})")
+                    rows[i] = {
+                        "case": case.name,
+                        "family": case.profile.family,
+                        "status": "failed",
+                        "error": f"worker process died: {exc}",
+                    }
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return [r for r in rows if r is not None]
+
+
+def _worker(index: int, cfg: RunConfig, folder: str, with_ring: bool, t0: float) -> dict:
+    """One case in a worker process: logs to the run's run.log, prints progress."""
+    case = cfg.cases[index]
+    root = logging.getLogger()
+    if not any(isinstance(h, logging.FileHandler) for h in root.handlers):
+        handler = logging.FileHandler(Path(folder) / "run.log", mode="a", encoding="utf-8")
+        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+        root.addHandler(handler)
+        root.setLevel(logging.INFO)
+
+    def progress(name: str, stage: str) -> None:
+        print(f"[{time.time() - t0:7.1f} s] {name}: {stage}", flush=True)
+        logging.getLogger("pipeline.run").info("%s: %s", name, stage)
+
+    return _case_row(case, cfg, Path(folder) / case.name, progress, with_ring)

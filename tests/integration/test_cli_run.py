@@ -44,7 +44,7 @@ def run_folder(tmp_path_factory):
     cfg = tmp / "fast.toml"
     cfg.write_text(FAST + BROKEN_CASE)
     out = tmp / "out"
-    code = main(["run", str(cfg), "--out", str(out), "--no-ring"])
+    code = main(["run", str(cfg), "--out", str(out), "--no-ring", "--jobs", "2"])  # worker processes
     return out, code
 
 
@@ -81,16 +81,46 @@ def test_manifest_splits_the_wall_time_by_stage(run_folder):
         "report.build",
     ):
         assert stages[key] > 0, key
-    total = sum(stages.values())
-    # the stages are disjoint parts of the run: they cannot add up to more than the wall
-    # time, and what is left untimed (config loading, summary writing) is small
-    assert total <= tb["wall_s"] * (1 + 1e-9)
-    assert tb["untimed_s"] < 0.1 * tb["wall_s"] + 1.0
+    assert tb["work_s"] == pytest.approx(sum(stages.values()))
     solver = sum(v for k, v in stages.items() if k.split(".")[-1] in ("assembly", "factor_solve", "solve"))
     assert tb["assembly_solve_s"] == pytest.approx(solver)
-    assert tb["assembly_solve_share"] == pytest.approx(solver / tb["wall_s"])
     case = json.loads((out / "ctc" / "metrics.json").read_text())
+    # a case's stages are disjoint and cover it (the rest is booked as other.case)
     assert sum(case["stage_times_s"].values()) == pytest.approx(case["wall_time_s"], rel=1e-6)
+    if tb["jobs"] == 1:
+        # serial: the stages cannot add up to more than the wall time, and what is left
+        # untimed (config loading, summary writing) is small
+        assert tb["work_s"] <= tb["wall_s"] * (1 + 1e-9)
+        assert tb["untimed_s"] < 0.1 * tb["wall_s"] + 1.0
+        assert tb["assembly_solve_share"] == pytest.approx(solver / tb["wall_s"])
+    else:
+        assert tb["untimed_s"] is None and tb["assembly_solve_share"] == pytest.approx(solver / tb["work_s"])
+
+
+def test_parallel_and_serial_runs_give_the_same_numbers(run_folder, tmp_path):
+    out, _ = run_folder
+    cfg = tmp_path / "fast.toml"
+    cfg.write_text(FAST + BROKEN_CASE)
+    serial = tmp_path / "serial"
+    assert main(["run", str(cfg), "--out", str(serial), "--no-ring", "--jobs", "1"]) == 1
+    rows = {r["case"]: r for r in json.loads((out / "summary.json").read_text())["cases"]}
+    ref = {r["case"]: r for r in json.loads((serial / "summary.json").read_text())["cases"]}
+    assert json.loads((serial / "manifest.json").read_text())["jobs"] == 1
+    assert rows.keys() == ref.keys() and rows["pointed"]["status"] == ref["pointed"]["status"] == "failed"
+    for key, v in ref["ctc"].items():
+        if isinstance(v, float) and "time" not in key and not key.startswith("finest_"):
+            # the BLAS thread count changes the summation order: round-off only (seen 7e-8
+            # relative on error estimates and near-zero compressions, differences of large numbers)
+            assert rows["ctc"][key] == pytest.approx(v, rel=1e-6, abs=1e-6), key
+
+
+def test_jobs_must_be_positive(tmp_path, capsys):
+    cfg = tmp_path / "fast.toml"
+    cfg.write_text(FAST)
+    assert main(["run", str(cfg), "--out", str(tmp_path / "o"), "--jobs", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "--jobs" in err and "0" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
 
 
 def test_failed_case_is_recorded_not_hidden(run_folder):
