@@ -42,7 +42,11 @@ class MeshSizes:
     refine: float = 1.0
     extra_points: tuple = field(default_factory=tuple)  # ((x, y, h), ...) e.g. load patches
     roi_teeth: tuple[int, ...] | None = None  # ring: teeth meshed fine; others coarse
-    coarse_factor: float = 4.0
+    #: ring teeth outside ``roi_teeth``: every size (fillet rule included) times this.
+    #: Scaling the fillet rule, rather than flooring the fillet at the coarse boundary
+    #: size, keeps the stress cycle read on those teeth within ~1 % of an all-fine ring
+    #: at 2 (it was +2.7 % at the cycle maximum; tests/validation/test_ring_cycle.py)
+    coarse_factor: float = 2.0
     #: gmsh 2D algorithm: 6 Frontal-Delaunay (segments), 5 Delaunay (the ring: 1.5x
     #: faster there and a better worst angle across the coarse/fine transitions)
     algorithm: int = 6
@@ -108,7 +112,7 @@ def _size_sources(geom: SegmentGeometry, sizes: MeshSizes):
         rp = full_p @ np.array([[c, -s_], [s_, c]]).T
         coarse = sizes.roi_teeth is not None and j not in sizes.roi_teeth
         src_p.append(rp)
-        src_h.append(np.maximum(full_h, h_b * sizes.coarse_factor) if coarse else full_h)
+        src_h.append(full_h * sizes.coarse_factor if coarse else full_h)
     for x, y, hh in sizes.extra_points:
         src_p.append(np.array([[x, y]]))
         src_h.append(np.array([hh * sizes.refine]))
