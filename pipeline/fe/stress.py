@@ -34,7 +34,7 @@ from pipeline.fe.elasticity import (
     scatter_blocks,
     vector_element_dofs,
 )
-from pipeline.fe.solve import pcg_jacobi
+from pipeline.fe.solve import factorize
 
 logger = logging.getLogger(__name__)
 
@@ -166,9 +166,9 @@ def _project(nodal_basis: CellBasis, fields: list[np.ndarray]) -> list[np.ndarra
     rhs = np.column_stack(
         [np.bincount(dofs.T.ravel(), (Nw * f).sum(axis=2).ravel(), nodal_basis.N) for f in fields]
     )
-    # the P2 mass matrix is well conditioned after diagonal scaling: Jacobi-CG reaches
-    # 1e-10 in a few tens of iterations, several times faster than factorising it
-    x, _ = pcg_jacobi(M, rhs)
+    # a direct factor: 0.25 s for the 250k-node ring and 9 right-hand sides, where
+    # Jacobi-CG (26 iterations to 1e-10) takes 1.0 s (its vector updates dominate in 2D)
+    x = np.asarray(factorize(M, "auto")(rhs)).reshape(rhs.shape)
     return [x[:, k] for k in range(len(fields))]
 
 
