@@ -44,8 +44,8 @@ class MeshSizes:
     roi_teeth: tuple[int, ...] | None = None  # ring: teeth meshed fine; others coarse
     #: ring teeth outside ``roi_teeth``: every size (fillet rule included) times this.
     #: Scaling the fillet rule, rather than flooring the fillet at the coarse boundary
-    #: size, keeps the stress cycle read on those teeth within ~1 % of an all-fine ring
-    #: at 2 (it was +2.7 % at the cycle maximum; tests/validation/test_ring_cycle.py)
+    #: size, keeps the stress cycle read on those teeth within ~1.3 % of an all-fine
+    #: ring at 2 (it was +2.7 % at the cycle maximum; tests/validation/test_ring_cycle.py)
     coarse_factor: float = 2.0
     #: gmsh 2D algorithm: 6 Frontal-Delaunay (segments), 5 Delaunay (the ring: 1.5x
     #: faster there and a better worst angle across the coarse/fine transitions)
@@ -133,12 +133,20 @@ def _subsample(points: np.ndarray, max_pts: int = 160) -> np.ndarray:
 
 
 def mesh_segment(
-    geom: SegmentGeometry, sizes: MeshSizes = MeshSizes(), order: int = 2, refinements: int = 0
+    geom: SegmentGeometry,
+    sizes: MeshSizes = MeshSizes(),
+    order: int = 2,
+    refinements: int = 0,
+    periodic_cuts: tuple[int, float] | None = None,
 ) -> SegmentMesh:
     """Mesh a segment (or ring) outline with second-order triangles.
 
     ``refinements`` > 0 also returns that many uniformly split meshes (``refined``),
-    each with half the element size of the previous one.
+    each with half the element size of the previous one.  ``periodic_cuts`` = (n, q)
+    meshes ``cut_left`` with n nodes whose spacing grows by q from the tooth space to
+    the bore, and ``cut_right`` as its image under the rotation by the segment's angle,
+    so copies of the segment rotated by that angle fit node to node
+    (:mod:`pipeline.mesh.ring_mesh`).
     """
     import gmsh
 
@@ -182,7 +190,18 @@ def mesh_segment(
         else:
             loops = [geo.addCurveLoop(add_curves(geom.curves))]
         surf = geo.addPlaneSurface(loops)
+        if periodic_cuts is not None:
+            n_cut, q = periodic_cuts
+            left, right = tags_by_group["cut_left"][0], tags_by_group["cut_right"][0]
+            # cut_left runs from the tooth space to the bore: sizes grow along it
+            geo.mesh.setTransfiniteCurve(left, int(n_cut), "Progression", float(q))
         geo.synchronize()
+        if periodic_cuts is not None:
+            th = -2.0 * geom.half_angle  # cut_left -> cut_right: clockwise by the segment angle
+            c, s_ = np.cos(th), np.sin(th)
+            gmsh.model.mesh.setPeriodic(
+                1, [right], [left], [c, -s_, 0, 0, s_, c, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]
+            )
         for name, tags in tags_by_group.items():
             gmsh.model.setPhysicalName(1, gmsh.model.addPhysicalGroup(1, tags), name)
         gmsh.model.setPhysicalName(2, gmsh.model.addPhysicalGroup(2, [surf]), "flexspline")

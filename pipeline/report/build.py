@@ -123,8 +123,8 @@ def _cycle_notes(run: RunData) -> list[str]:
     if any(c.metrics.get("ring") for c in run.ok_cases):
         out.append(
             "Accuracy of the cycle: teeth outside the region of interest are meshed with every size "
-            "doubled; at the tracked point they read within 2.4 % of the amplitude of an all-fine ring "
-            "(involute check, tests/validation/test_ring_cycle.py), so quote the cycle to about 2.5 %."
+            "doubled; at the tracked point they read within 1.3 % of the amplitude of an all-fine ring "
+            "(involute check, tests/validation/test_ring_cycle.py), so quote the cycle to about 1.5 %."
         )
     for c in run.ok_cases:
         ring = c.metrics.get("ring")

@@ -43,9 +43,21 @@ class RingResult:
 
 
 def analyse_ring(
-    outline: ToothOutline, cfg: FEConfig, roi_teeth: int = 5, coarse_factor: float = 2.0, refine: float = 1.0
+    outline: ToothOutline,
+    cfg: FEConfig,
+    roi_teeth: int = 5,
+    coarse_factor: float = 2.0,
+    refine: float = 1.0,
+    mesher: str = "sectors",
 ) -> RingResult:
-    """Mesh and solve the whole ring (WG on the bore, tooth loads on every engaged tooth)."""
+    """Mesh and solve the whole ring (WG on the bore, tooth loads on every engaged tooth).
+
+    ``mesher``: "sectors" (default) copies a fine and a coarse one-tooth sector mesh
+    round the ring (:mod:`pipeline.mesh.ring_mesh`); "gmsh" meshes the whole outline in
+    one gmsh run (the reference the sector mesh is tested against).
+    """
+    from pipeline.geometry.segment import rotate_polar
+    from pipeline.mesh.ring_mesh import mesh_ring
     from pipeline.mesh.segment_mesh import MeshSizes, mesh_segment
     from pipeline.mesh.skfem_io import to_skfem
 
@@ -55,20 +67,29 @@ def analyse_ring(
     half = roi_teeth // 2
     roi = tuple(sorted({j % z for j in range(-half, half + 1)}))
     t0 = time.perf_counter()
-    extra = tuple(
-        (float(ld.point[0]), float(ld.point[1]), ld.patch_width_mm / 4) for ld in loads if ld.tooth in roi
-    )
-    sizes = MeshSizes(
+    base = MeshSizes(
         fillet_factor=cfg.fillet_factor,
         floor_mm=cfg.floor_coef * m,
         boundary_mm=cfg.boundary_coef * m,
         refine=refine,
-        extra_points=extra,
-        roi_teeth=roi,
         coarse_factor=coarse_factor,
-        algorithm=5,  # Delaunay: 2.3 -> 1.6 s and min angle 11.6 -> 18 deg on the default ring
     )
-    sm = mesh_segment(geom, sizes)
+    if mesher == "sectors":
+        # the fine teeth's load patches, brought into the sector frame (tooth on +y)
+        local = {}
+        for ld in loads:
+            if ld.tooth in roi:
+                q = rotate_polar(np.asarray(ld.point, float)[None, :], -geom.tooth_angles[ld.tooth])[0]
+                local[tuple(np.round(q, 9))] = (float(q[0]), float(q[1]), ld.patch_width_mm / 4)
+        sm = mesh_ring(outline, geom.rim_thickness, base, roi, tuple(local.values()))
+    elif mesher == "gmsh":
+        extra = tuple(
+            (float(ld.point[0]), float(ld.point[1]), ld.patch_width_mm / 4) for ld in loads if ld.tooth in roi
+        )
+        sizes = MeshSizes(**{**base.__dict__, "extra_points": extra, "roi_teeth": roi, "algorithm": 5})
+        sm = mesh_segment(geom, sizes)
+    else:
+        raise ValueError(f"mesher must be 'sectors' or 'gmsh', not {mesher!r}")
     mesh = to_skfem(sm.mesh)
     t_mesh = time.perf_counter() - t0
     sol = solve_config(mesh, geom, loads, cfg)
