@@ -97,6 +97,18 @@ def tooth_traction(
     ``flanks`` is :func:`flank_facets` of ``groups`` when the caller has it (one
     search for all teeth of a ring instead of one per tooth).
     """
+    dofs, vals = tooth_traction_entries(basis, groups, load, flanks)
+    return np.bincount(dofs, vals, minlength=vector_size(basis))
+
+
+def tooth_traction_entries(
+    basis: Basis,
+    groups: list[str],
+    load: ContactLoad,
+    flanks: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(DOFs, forces) of :func:`tooth_traction` without the full-length vector; the
+    forces sum to the load's force per unit face width [N/mm] along its direction."""
     mesh = basis.mesh
     facets, mid = flanks if flanks is not None else flank_facets(mesh, groups)
     a = load.patch_width_mm / 2
@@ -122,21 +134,20 @@ def tooth_traction(
     s_ = (x[0] - load.point[0]) * tang[0] + (x[1] - load.point[1]) * tang[1]
     pres = np.sqrt(np.clip(1 - (s_ / a) ** 2, 0, None)) * jac * (0.5 * gw)
     nodal = np.einsum("kq,fq->kf", N, pres)  # (3, nf): integral of N_k p ds
-    f = np.zeros(vector_size(basis))
     vec = is_vector(basis)
+    dofs, vals = [], []
     for comp in (0, 1):
         if vec:
             nd, fd = basis.nodal_dofs[comp], basis.facet_dofs[comp]
         else:  # scalar basis: displacement DOF 2 d + comp
             nd, fd = 2 * basis.nodal_dofs[0] + comp, 2 * basis.facet_dofs[0] + comp
-        dofs = np.stack([nd[v0], nd[v1], fd[near]])
-        np.add.at(f, dofs.ravel(), (nodal * load.direction[comp]).ravel())
-    ix, iy = component_indices(basis)
-    resultant = np.array([f[ix].sum(), f[iy].sum()])
-    mag = float(np.hypot(*resultant))
-    if mag <= 0 or resultant @ load.direction < 0.99 * mag:
+        dofs.append(np.stack([nd[v0], nd[v1], fd[near]]).ravel())
+        vals.append((nodal * load.direction[comp]).ravel())
+    # every nodal force is along the load direction, so the resultant is their sum
+    total = float(nodal.sum())
+    if total <= 0:
         raise ValueError(f"tooth {load.tooth}: the pressure patch does not resolve on the mesh")
-    return f * (load.force_n_per_mm / mag)
+    return np.concatenate(dofs), np.concatenate(vals) * (load.force_n_per_mm / total)
 
 
 @dataclass(frozen=True)
@@ -183,10 +194,13 @@ def solve_cases(
     g_wg = np.concatenate([g[:, 0], g[:, 1]])
     # K_II (lower triangle) and -K_ID g straight from the element matrices
     system = assemble_condensed(basis, E_mpa, nu, D, g_wg, plane)
-    f_tooth = np.zeros(n_dofs)
     flanks = flank_facets(mesh, flank_groups)
-    for load in loads:
-        f_tooth += tooth_traction(basis, flank_groups, load, flanks)
+    entries = [tooth_traction_entries(basis, flank_groups, load, flanks) for load in loads]
+    f_tooth = np.zeros(n_dofs)
+    if entries:
+        f_tooth = np.bincount(
+            np.concatenate([d for d, _ in entries]), np.concatenate([v for _, v in entries]), minlength=n_dofs
+        )
     free = system.free
     t_asm = time.perf_counter() - t0
     t1 = time.perf_counter()

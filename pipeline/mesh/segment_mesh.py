@@ -47,6 +47,10 @@ class MeshSizes:
     #: size, keeps the stress cycle read on those teeth within ~1.3 % of an all-fine
     #: ring at 2 (it was +2.7 % at the cycle maximum; tests/validation/test_ring_cycle.py)
     coarse_factor: float = 2.0
+    #: smallest size on those teeth, times the module (and ``refine``): leaves fillet
+    #: radii above 0.1 m alone and keeps a sharp-corner micro-fillet (paper CTC, 2.7 um)
+    #: from refining all Z teeth (1.3 M DOFs for that ring without it, 0.7 M with it)
+    coarse_floor_coef: float = 0.02
     #: gmsh 2D algorithm: 6 Frontal-Delaunay (segments), 5 Delaunay (the ring: 1.5x
     #: faster there and a better worst angle across the coarse/fine transitions)
     algorithm: int = 6
@@ -112,7 +116,8 @@ def _size_sources(geom: SegmentGeometry, sizes: MeshSizes):
         rp = full_p @ np.array([[c, -s_], [s_, c]]).T
         coarse = sizes.roi_teeth is not None and j not in sizes.roi_teeth
         src_p.append(rp)
-        src_h.append(full_h * sizes.coarse_factor if coarse else full_h)
+        coarse_h = np.maximum(full_h * sizes.coarse_factor, sizes.coarse_floor_coef * m * sizes.refine)
+        src_h.append(coarse_h if coarse else full_h)
     for x, y, hh in sizes.extra_points:
         src_p.append(np.array([[x, y]]))
         src_h.append(np.array([hh * sizes.refine]))
