@@ -73,4 +73,4 @@ def write_mesh_msh(path: Path, mesh: meshio.Mesh) -> None:
         cell_data={"gmsh:physical": phys, "gmsh:geometrical": phys},
         field_data=field_data,
     )
-    meshio.write(path, out, file_format="gmsh22", binary=False)
+    meshio.write(path, out, file_format="gmsh22", binary=True)  # ascii took 1 s for 0.4 M DOFs, binary 0.03 s

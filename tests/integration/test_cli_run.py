@@ -6,6 +6,7 @@ import csv
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pipeline.cli.main import main
@@ -95,6 +96,24 @@ def test_manifest_splits_the_wall_time_by_stage(run_folder):
         assert tb["assembly_solve_share"] == pytest.approx(solver / tb["wall_s"])
     else:
         assert tb["untimed_s"] is None and tb["assembly_solve_share"] == pytest.approx(solver / tb["work_s"])
+
+
+def test_mesh_msh_opens_in_gmsh_and_meshio(run_folder):
+    import gmsh
+    import meshio
+
+    from pipeline.mesh.session import gmsh_session
+
+    out, _ = run_folder
+    path = out / "ctc" / "mesh.msh"
+    mesh = meshio.read(path)
+    with gmsh_session("read_back"):
+        gmsh.open(str(path))
+        tags, _, _ = gmsh.model.mesh.getNodes()
+        names = {gmsh.model.getPhysicalName(d, t) for d, t in gmsh.model.getPhysicalGroups()}
+    used = np.unique(np.concatenate([b.data.ravel() for b in mesh.cells]))
+    assert len(tags) == len(used)  # gmsh keeps the nodes of elements (not the sizing points)
+    assert {"bore", "cut_left", "cut_right", "flexspline"} <= names
 
 
 def test_parallel_and_serial_runs_give_the_same_numbers(run_folder, tmp_path):
