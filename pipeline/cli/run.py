@@ -123,6 +123,15 @@ def run(args: argparse.Namespace) -> int:
             w.writerows(rows)
         from pipeline.report import build_report
 
+        failed = [r["case"] for r in rows if r.get("status") != "ok"]
+        # what the report reads: the cases' outcome and times (status stays provisional
+        # until the end, so a crash while reporting cannot leave "completed" behind)
+        manifest["status"] = "writing report"
+        manifest["cases_status"] = "completed" if not failed else "completed_with_failures"
+        manifest["failed_cases"] = failed
+        manifest["cases_wall_time_s"] = time.perf_counter() - t0
+        manifest["stage_times_s"] = _stage_times(out, rows, 0.0)
+        _atomic_json(out / "manifest.json", manifest)
         progress("all", "report")
         t_rep = time.perf_counter()
         try:
@@ -131,11 +140,8 @@ def run(args: argparse.Namespace) -> int:
             manifest["report_error"] = f"{type(exc).__name__}: {exc}"
             logging.getLogger("pipeline.run").exception("report failed")
             print(f"warning: report not written ({exc}); rebuild with `python -m pipeline report {out}`")
-        t_report = time.perf_counter() - t_rep
-        failed = [r["case"] for r in rows if r.get("status") != "ok"]
-        manifest["stage_times_s"] = _stage_times(out, rows, t_report)
-        manifest["status"] = "completed" if not failed else "completed_with_failures"
-        manifest["failed_cases"] = failed
+        manifest["stage_times_s"] = _stage_times(out, rows, time.perf_counter() - t_rep)
+        manifest["status"] = manifest.pop("cases_status")
     except BaseException as exc:
         manifest["status"] = "failed"
         manifest["error"] = f"{type(exc).__name__}: {exc}"

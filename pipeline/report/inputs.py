@@ -193,11 +193,37 @@ def versions_table(run: RunData) -> Table:
     """Software versions and run bookkeeping from manifest.json."""
     man = run.manifest
     t = Table("Run record (manifest.json).", ["item", "value"], tid="tab-manifest")
-    for key in ("config", "name", "start_utc", "end_utc", "status"):
+    for key in ("config", "name", "start_utc", "end_utc"):
         if key in man:
             t.rows.append([key.replace("_", " "), str(man[key])])
+    status = man.get("cases_status", man.get("status"))  # during `run`: the cases' outcome
+    if status:
+        t.rows.append(["status", str(status)])
     if "wall_time_s" in man:
         t.rows.append(["wall time [s]", num(man["wall_time_s"], ".1f")])
+    elif "cases_wall_time_s" in man:
+        t.rows.append(["wall time of the cases [s]", num(man["cases_wall_time_s"], ".1f")])
+    if "jobs" in man:
+        t.rows.append(["cases run at once (--jobs)", str(man["jobs"])])
+    stages = man.get("stage_times_s") or {}
+    if stages:
+        from pipeline.timing import solver_seconds
+
+        work = sum(stages.values())
+        solver = solver_seconds(stages)
+        parts: dict[str, float] = {}
+        for k, v in stages.items():
+            parts[k.split(".")[0]] = parts.get(k.split(".")[0], 0.0) + v
+        split = ", ".join(
+            f"{k} {v:.1f}" for k, v in sorted(parts.items(), key=lambda kv: -kv[1]) if v >= 0.05
+        )
+        t.rows.append(["time by stage [s] (summed over cases)", split])
+        t.rows.append(
+            [
+                "assembly + solve [s] (share of the stage times)",
+                f"{solver:.1f} ({100 * solver / max(work, 1e-9):.0f} %)",
+            ]
+        )
     if man.get("failed_cases"):
         t.rows.append(["failed cases", ", ".join(man["failed_cases"])])
     for pkg, ver in (man.get("versions") or {}).items():

@@ -78,6 +78,8 @@ def test_report_shows_the_summary_numbers(results):
         assert num(r["tooth_stiffness_n_per_mm_um"], ".4g") in _table(html, "tab-stiffness")
     for text in ("ISO 53:1998", "US 4,823,638", "ISO 6336-3:2006", "Shigley", "US 5,458,023"):
         assert text in html
+    record = _table(html, "tab-manifest")  # written during `run`: the cases' outcome, not "running"
+    assert "completed" in record and "running" not in record and "assembly + solve" in record
     paper = _table(html, "tab-paper")
     for r in _rows(results):  # our contact ratio comes from each case's engagement.json
         eng = json.loads((results / r["case"] / "engagement.json").read_text(encoding="utf-8"))
