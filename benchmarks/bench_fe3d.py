@@ -69,8 +69,12 @@ def run_segment(teeth: int, size_factor: float, face_width: float, solver: str) 
 
 
 def run_box(size: float) -> dict:
-    """This pipeline on the cantilever box: assembly + AMG-CG solve (and PARDISO)."""
+    """This pipeline on the cantilever box: assembly + AMG-CG solve (and PARDISO).
+
+    The box and load of ``tests/validation/test_fe3d_cantilever.py`` (L/h = 20).
+    """
     import numpy as np
+    from skfem import ElementTetP2, ElementVector, FacetBasis, LinearForm
 
     from pipeline.fe3d.elasticity import assemble_stiffness_3d, node_coordinates, rigid_body_modes_3d
     from pipeline.fe3d.mesh_io import to_skfem_3d
@@ -83,9 +87,15 @@ def run_box(size: float) -> dict:
     K = assemble_stiffness_3d(mesh, 206000.0, 0.3)
     t_asm = time.perf_counter() - t0
     xyz = node_coordinates(mesh)
-    f = np.zeros(K.shape[0])
+
+    @LinearForm
+    def shear(v, w):  # 10 N as a uniform traction on x = L, as in the validation test
+        return -10.0 * v[1]
+
+    f = shear.assemble(
+        FacetBasis(mesh, ElementVector(ElementTetP2()), facets=mesh.boundaries["x1"], intorder=4)
+    )
     tip = boundary_nodes(mesh, ["x1"])
-    f[3 * tip + 1] = -10.0 / len(tip)
     clamp = boundary_nodes(mesh, ["x0"])
     D = np.concatenate([3 * clamp + i for i in range(3)])
     out = {"size": size, "dofs": int(K.shape[0]), "assembly_s": t_asm}
@@ -95,8 +105,14 @@ def run_box(size: float) -> dict:
             K, [f], D, [np.zeros(D.size)], solver=solver, near_nullspace=rigid_body_modes_3d(xyz)
         )
         out[f"{solver}_s"] = time.perf_counter() - t1
+        out[f"{solver}_solver"] = rep.solver  # "amg->direct" if AMG-CG fell back
+        out[f"{solver}_setup_s"] = rep.setup_s
+        out[f"{solver}_solve_s"] = rep.solve_s
         out[f"{solver}_iterations"] = rep.iterations[0]
+        out[f"{solver}_residual"] = rep.residuals[0]
         out[f"{solver}_tip_mm"] = float(u.reshape(-1, 3)[tip, 1].mean())
+        if solver == "amg":
+            out["amg_levels"], out["amg_operator_complexity"] = rep.levels, rep.operator_complexity
     return out
 
 

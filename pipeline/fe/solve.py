@@ -27,6 +27,7 @@ problems (rigid-body near-null space or not) and is never chosen automatically.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib.util
 import logging
@@ -127,20 +128,48 @@ def _factor_pardiso(A: sp.csr_matrix) -> Solver:
     return solve
 
 
+@contextlib.contextmanager
+def seeded_numpy_random(seed: int = 0):
+    """Context running with numpy's legacy global RNG seeded, restoring the caller's state.
+
+    pyamg's ``approximate_spectral_radius`` (the rho in the Jacobi prolongation
+    smoother's omega / rho) starts its Lanczos iteration from ``np.random.rand``, i.e.
+    the process-global RNG: without a seed the hierarchy differs in the last digits
+    from process to process and with whatever ran before.
+    """
+    state = np.random.get_state()  # noqa: NPY002 - pyamg draws from this legacy RNG
+    np.random.seed(seed)  # noqa: NPY002
+    try:
+        yield
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
+
+
 def _factor_pyamg(A: sp.csr_matrix, near_nullspace: np.ndarray | None, rtol: float) -> Solver:
+    """CG (scipy) preconditioned by one V-cycle of a seeded smoothed-aggregation hierarchy.
+
+    Not pyamg's own ``ml.solve(accel="cg")``: it replaces the recurrence residual by the
+    true one every 8 iterations, which near the rounding floor made it stall and diverge
+    in 3D (see ``pipeline.fe3d.solve._amg_solve``); and pyamg's spectral-radius
+    estimate draws from numpy's global RNG, so the hierarchy is built under a fixed seed
+    (the caller's random state is restored).
+    """
     import pyamg
+    from scipy.sparse.linalg import cg
 
     B = near_nullspace if near_nullspace is not None else np.ones((A.shape[0], 1))
-    ml = pyamg.smoothed_aggregation_solver(A, B=B, symmetry="hermitian", max_coarse=500)
+    with seeded_numpy_random(0):
+        ml = pyamg.smoothed_aggregation_solver(A, B=B, symmetry="hermitian", max_coarse=500)
+    M = ml.aspreconditioner(cycle="V")
 
     def solve(b: np.ndarray) -> np.ndarray:
         cols = [b] if b.ndim == 1 else list(b.T)
         out = []
         for col in cols:
-            residuals: list[float] = []
-            x = ml.solve(col, tol=rtol, accel="cg", maxiter=2000, residuals=residuals)
-            if residuals[-1] > rtol * max(residuals[0], np.finfo(float).tiny) * 10:
-                raise RuntimeError(f"pyamg CG did not converge: residual {residuals[-1]:.3e}")
+            x, flag = cg(A, col, rtol=rtol, atol=0.0, maxiter=2000, M=M)
+            if flag != 0:
+                res = np.linalg.norm(col - A @ x) / max(np.linalg.norm(col), np.finfo(float).tiny)
+                raise RuntimeError(f"pyamg-preconditioned CG did not converge: relative residual {res:.3e}")
             out.append(x)
         return out[0] if b.ndim == 1 else np.column_stack(out)
 

@@ -51,7 +51,11 @@ class FE3DConfig(BaseModel):
     z_stations: int = Field(21, ge=3, le=401, description="root-stress sections across the face width")
     pictures: bool = True
     tetwild_epsilon: float = Field(
-        2e-4, gt=0, le=1e-2, description="fTetWild envelope / bounding-box diagonal"
+        1e-3,
+        gt=0,
+        le=1e-2,
+        description="fTetWild envelope / bounding-box diagonal (fTetWild's default; with the "
+        "snapping onto the outline 1e-3 is as accurate as 2e-4 and 4x faster)",
     )
     tetwild_stl_refine: int = Field(1, ge=0, le=2, description="splits of the gmsh surface written as STL")
 

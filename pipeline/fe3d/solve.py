@@ -5,10 +5,14 @@ diagonal kept, the right-hand side corrected), so the matrix keeps its size and 
 3 x 3 node blocks, which node-wise smoothed aggregation needs even when only some
 components of a node are fixed (u_z = 0 on a clamped end face).
 
-- ``"amg"``: CG preconditioned by one V-cycle of pyamg's smoothed aggregation
+- ``"amg"``: CG (scipy's) preconditioned by one V-cycle of pyamg's smoothed aggregation
   (``symmetry="hermitian"``), near-null space = the 6 rigid-body modes (zeroed on the
   fixed DOFs), block (3 x 3) aggregation on the BSR matrix; one hierarchy for all
-  right-hand sides; iterations and residual histories are reported.
+  right-hand sides, built with a fixed seed (so a mesh always gives the same
+  iterations); iterations and residual histories are reported.  If CG does not reach
+  ``rtol`` within ``maxiter``, the system is solved directly where the factor fits the
+  memory budget, else a :class:`~pipeline.fe.solve.SolverError` names the DOFs,
+  iterations and residual.
 - ``"direct"``: PARDISO (symmetric positive definite, upper triangle) after a symbolic
   analysis whose memory figure is checked against the budget before the numeric
   factorisation; other backends of :func:`pipeline.fe.solve.factorize` otherwise.
@@ -27,8 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from pipeline.fe.solve import SolverError, available_backends, factorize
-from pipeline.fe3d.memory import GB, check_memory
+from pipeline.fe.solve import SolverError, available_backends, factorize, seeded_numpy_random
+from pipeline.fe3d.memory import GB, MemoryBudgetError, check_memory, estimate_gb
 
 logger = logging.getLogger(__name__)
 
@@ -121,39 +125,91 @@ def single_thread_blas():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-def _amg_solve(A, rhs, B, rtol, maxiter):
-    """SA-AMG + CG; parameters chosen on P2 cantilever and segment meshes (see
-    ``benchmarks/bench_fe3d.py``): strength theta 0.05 kept iterations at 27-31 from
-    20 k to 120 k DOF where theta 0 (too aggressive coarsening, 56 its) and 0.1
-    (40 -> 75 its) did not; block Gauss-Seidel beats Chebyshev and Jacobi in time."""
+def amg_hierarchy(A: sp.bsr_matrix, B: np.ndarray):
+    """Smoothed-aggregation hierarchy of the Dirichlet-eliminated stiffness (deterministic).
+
+    Parameters chosen on P2 cantilever and segment meshes (``benchmarks/bench_fe3d.py``):
+    strength theta 0.05 kept iterations at 27-31 from 20 k to 120 k DOF where theta 0
+    (too aggressive coarsening, 56 its) and 0.1 (40 -> 75 its) did not; block
+    Gauss-Seidel beats Chebyshev and Jacobi in time.
+
+    Parameters
+    ----------
+    A : scipy.sparse.bsr_matrix, shape (N, N), blocksize (3, 3)
+        Stiffness with the Dirichlet DOFs eliminated in place [N/mm].
+    B : ndarray, shape (N, 6)
+        Rigid-body modes, zero on the prescribed DOFs [mm].
+
+    Returns
+    -------
+    pyamg.multilevel.MultilevelSolver
+    """
     import pyamg
 
+    with seeded_numpy_random(0):
+        return pyamg.smoothed_aggregation_solver(
+            A,
+            B=B,
+            symmetry="hermitian",
+            strength=("symmetric", {"theta": 0.05}),
+            smooth=("jacobi", {"omega": 4.0 / 3.0, "degree": 1}),
+            presmoother=("block_gauss_seidel", {"sweep": "symmetric"}),
+            postsmoother=("block_gauss_seidel", {"sweep": "symmetric"}),
+            improve_candidates=None,
+            max_coarse=100,
+            coarse_solver="splu",
+        )
+
+
+def _amg_solve(A, rhs, B, rtol, maxiter):
+    """CG (scipy) preconditioned by one V-cycle of :func:`amg_hierarchy` per iteration.
+
+    scipy's CG stops on its recurrence residual.  pyamg's own CG (``ml.solve(accel="cg")``)
+    replaces that by the true residual b - A x every 8 iterations, and near the
+    rounding floor of the true residual (eps |A| |x| / |b|: 3e-9 on the 45 k DOF
+    cantilever, 7e-9 at 230 k, measured on the direct solution) the replaced residual
+    no longer matches the search directions: it stalled and then grew to 1e5 in 500
+    iterations in 3 to 5 of 10 runs, depending on rounding.  scipy's CG converged in
+    the same 36 iterations in all of them.
+
+    Returns
+    -------
+    x : ndarray, shape (N, ncases)
+    iterations : list of int
+    histories : list of list of float
+        Relative residual of the CG recurrence at the start of each iteration (what CG
+        sees), then the true one |b - A x| / |b| of the result.
+    converged : list of bool
+        The recurrence residual reached ``rtol`` within ``maxiter``.
+    setup_s, solve_s : float
+    info : dict
+        ``levels`` and ``operator_complexity`` of the hierarchy.
+    """
+    from scipy.sparse.linalg import LinearOperator, cg
+
     t0 = time.perf_counter()
-    ml = pyamg.smoothed_aggregation_solver(
-        A,
-        B=B,
-        symmetry="hermitian",
-        strength=("symmetric", {"theta": 0.05}),
-        smooth=("jacobi", {"omega": 4.0 / 3.0, "degree": 1}),
-        presmoother=("block_gauss_seidel", {"sweep": "symmetric"}),
-        postsmoother=("block_gauss_seidel", {"sweep": "symmetric"}),
-        improve_candidates=None,
-        max_coarse=100,
-        coarse_solver="splu",
-    )
+    ml = amg_hierarchy(A, B)
+    vcycle = ml.aspreconditioner(cycle="V")
     t1 = time.perf_counter()
-    xs, its, hist = [], [], []
+    xs, its, hist, ok = [], [], [], []
     for k in range(rhs.shape[1]):
-        res: list[float] = []
         b = rhs[:, k]
-        x = ml.solve(b, tol=rtol, accel="cg", maxiter=maxiter, residuals=res)
-        xs.append(x)
-        its.append(len(res) - 1)
         nb = max(float(np.linalg.norm(b)), np.finfo(float).tiny)
-        hist.append([float(r) / nb for r in res])
+        seen: list[float] = []
+
+        def precondition(r, seen=seen, nb=nb):
+            seen.append(float(np.linalg.norm(r)) / nb)  # the residual CG is about to precondition
+            return vcycle.matvec(r)
+
+        M = LinearOperator(A.shape, matvec=precondition, dtype=A.dtype)
+        x, flag = cg(A, b, rtol=rtol, atol=0.0, maxiter=maxiter, M=M)
+        xs.append(x)
+        its.append(len(seen))  # one preconditioner application per iteration
+        hist.append([*seen, float(np.linalg.norm(b - A @ x)) / nb])
+        ok.append(flag == 0)
     t2 = time.perf_counter()
     info = {"levels": len(ml.levels), "operator_complexity": float(ml.operator_complexity())}
-    return np.column_stack(xs), its, hist, t1 - t0, t2 - t1, info
+    return np.column_stack(xs), its, hist, ok, t1 - t0, t2 - t1, info
 
 
 def pardiso_analysis(upper: sp.csr_matrix):
@@ -206,8 +262,11 @@ def _direct_solve(A, rhs, max_memory_gb, backend):
             raise SolverError(f"pardiso could not factorise the stiffness ({err})") from err
         mem = peak
     else:
+        # no symbolic analysis to ask: the nested-dissection fit of pipeline.fe3d.memory
+        # (P2 blocks per node: the larger matrix term)
+        mem = estimate_gb(A.shape[0] // 3, 0, 2, "direct")["solver_gb"]
+        check_memory(mem, max_memory_gb, f"{backend} factor of {A.shape[0]} DOF")
         solve = factorize(Acsr, backend)
-        mem = float("nan")
     t1 = time.perf_counter()
     x = np.asarray(solve(rhs)).reshape(rhs.shape)
     return x, t1 - t0, time.perf_counter() - t1, mem
@@ -255,8 +314,10 @@ def solve_3d(
         Backend for ``solver="direct"``: "auto"/"pardiso" or one of
         :func:`pipeline.fe.solve.factorize`'s.
     fallback_direct : bool
-        If AMG-CG does not reach the residual, solve directly (memory-checked) and
-        report ``solver = "amg->direct"``.
+        If AMG-CG does not reach ``rtol`` within ``maxiter`` (or its true residual is
+        over ``RESIDUAL_TOL``), solve directly and report ``solver = "amg->direct"``;
+        a factor over the memory budget is a :class:`SolverError` (so is any
+        non-convergence with ``fallback_direct=False``).
 
     Returns
     -------
@@ -266,36 +327,43 @@ def solve_3d(
     """
     A, rhs = eliminate_dirichlet(K, dirichlet_dofs, dirichlet_values, loads)
     D = np.asarray(dirichlet_dofs, dtype=np.int64)
+    N = K.shape[0]
     if solver == "amg":
         B = np.array(near_nullspace, dtype=np.float64, copy=True)
         B[D] = 0.0
         with single_thread_blas():
-            x, its, hist, t_setup, t_solve, info = _amg_solve(A, rhs, B, rtol, maxiter)
+            x, its, hist, converged, t_setup, t_solve, info = _amg_solve(A, rhs, B, rtol, maxiter)
         mem = memory_estimate_gb
     elif solver == "direct":
         x, t_setup, t_solve, mem = _direct_solve(A, rhs, max_memory_gb, direct_backend)
         its, hist, info = [0] * rhs.shape[1], [], {"levels": 0, "operator_complexity": 0.0}
+        converged = [True] * rhs.shape[1]
     else:
         raise ValueError(f"solver {solver!r}: choose 'amg' or 'direct'")
     scale = np.maximum(np.linalg.norm(rhs, axis=0), np.finfo(float).tiny)
     residual = np.linalg.norm(rhs - A @ x, axis=0) / scale
-    if solver == "amg" and fallback_direct and not np.all(residual <= RESIDUAL_TOL):
-        # SA-AMG stalls on some slender, bending-dominated bodies (seen: a 20:1 cantilever
-        # at 230 k DOF); the factor is checked against the memory budget before it is made
-        logger.warning(
-            "AMG-CG did not converge (residual %.2e); falling back to a direct solve", residual.max()
+    if solver == "amg" and not (all(converged) and np.all(residual <= RESIDUAL_TOL)):
+        what = (
+            f"AMG-CG did not converge on {N} DOFs: relative residual {residual.max():.2e} "
+            f"after {max(its)} iterations (rtol {rtol:.0e}, limit {maxiter})"
         )
-        x, t_setup2, t_solve2, mem = _direct_solve(A, rhs, max_memory_gb, direct_backend)
+        if not fallback_direct:
+            raise SolverError(what)
+        logger.warning("%s; falling back to a direct solve", what)
+        try:
+            x, t_setup2, t_solve2, mem = _direct_solve(A, rhs, max_memory_gb, direct_backend)
+        except MemoryBudgetError as err:
+            raise SolverError(f"{what}, and the direct fallback does not fit: {err}") from err
         t_setup, t_solve, solver = t_setup + t_setup2, t_solve + t_solve2, "amg->direct"
         residual = np.linalg.norm(rhs - A @ x, axis=0) / scale
     if not np.all(residual <= RESIDUAL_TOL):
         raise SolverError(
-            f"{solver}: relative residual {residual.max():.2e} > {RESIDUAL_TOL:.0e} "
+            f"{solver} on {N} DOFs: relative residual {residual.max():.2e} > {RESIDUAL_TOL:.0e} "
             f"after {max(its)} iterations; are all rigid-body modes suppressed?"
         )
     report = SolveReport(
         solver,
-        K.shape[0],
+        N,
         [int(i) for i in its],
         [float(r) for r in residual],
         t_setup,

@@ -7,10 +7,11 @@ the 3D options of ``[fe3d]`` (:class:`pipeline.fe3d.config.FE3DConfig`).  One me
 (3D levels are too expensive to run by default; the benchmark runs the convergence).
 
 Mesh sources: ``gmsh`` (the outline extruded, curved P2); ``pytetwild`` (the generated
-segment's surface written as STL, read back and tetrahedralised by fTetWild, then tagged
-against the outline; straight-sided P2); or a user surface (``surface_path``, same
-pytetwild path; it must be the configured segment, since the loads are placed on the
-generated outline).
+segment's surface written as STL, read back and tetrahedralised by fTetWild, tagged
+against the outline, its lateral nodes snapped onto the outline: curved P2); or a user
+surface (``surface_path``, same pytetwild path without the snapping, so the user's
+geometry is analysed as given: straight-sided P2; it must be the configured segment,
+since the loads are placed on the generated outline).
 """
 
 from __future__ import annotations
@@ -107,7 +108,11 @@ def build_mesh_3d(geom: SegmentGeometry, b: float, sizes, cfg_3d: FE3DConfig, wo
     # fTetWild's edge length ~ 1.2 x gmsh's size for the same element count (measured)
     bg = (pts, surface.prisms_to_tets(prisms), h)
     tv, tt = surface.tetrahedralize(v, f, float(size.rim), epsilon=cfg_3d.tetwild_epsilon, background=bg)
-    mesh, info = surface.tetra_mesh(tv, tt, geom, order=cfg_3d.element_order)
+    # snap the generated segment's lateral nodes onto its exact outline; a user's
+    # surface is analysed as given
+    mesh, info = surface.tetra_mesh(
+        tv, tt, geom, order=cfg_3d.element_order, snap=cfg_3d.surface_path is None
+    )
     return mesh, {
         "mesher": "pytetwild",
         "sizes": size.info,
@@ -193,7 +198,7 @@ def analyse_segment_3d(
         order=cfg_3d.element_order,
         mesher=mesh_info["mesher"],
         curved=", curved"
-        if mesh_info["mesher"] == "gmsh" and cfg_3d.element_order == 2
+        if cfg_3d.element_order == 2 and (mesh_info["mesher"] == "gmsh" or cfg_3d.surface_path is None)
         else ", straight-sided",
         k=teeth,
         b=b,

@@ -16,9 +16,16 @@ input, so its boundary faces are then tagged geometrically:
   tangential), tip (outermost), and the tooth sides split into drive/coast by the
   sense of their normal, root fillet below 35 % of the tooth height, flank above.
 
-Second order: mid-edge nodes are added at edge midpoints (straight-sided P2: the input
-surface is faceted anyway).  Orientation and quality are checked by
-:func:`pipeline.fe3d.mesh_io.to_skfem_3d`.
+With an outline, the vertices of the lateral faces are then moved onto it (in x, y;
+:func:`snap_to_outline`) and, for second order, the mid-edge nodes of those faces too
+(:func:`curve_side_edges`: curved P2, as gmsh's); elsewhere mid-edge nodes sit at edge
+midpoints.  fTetWild puts the surface anywhere within its envelope (vertices up to
+1.4 um, 0.08 um on average, off the outline at epsilon 1e-3 on a one-tooth segment);
+straight P2 on that slightly wavy fillet read the root stress 1.1 - 1.3 % (once 3 %)
+high in the wave-generator case and up to 2.5 % in the tooth-load case against gmsh's
+curved P2; snapped, -1.2 .. +0.5 % over the three cases in 5 runs
+(``tests/validation/test_fe3d_pytetwild.py``), for about 0.05 s.  Orientation and
+quality are checked by :func:`pipeline.fe3d.mesh_io.to_skfem_3d`.
 """
 
 from __future__ import annotations
@@ -304,12 +311,118 @@ def add_midside_nodes(points: np.ndarray, tets: np.ndarray, faces: np.ndarray):
     return np.vstack([points, new]), t10, f6
 
 
+def _project_onto_polyline(q: np.ndarray, polylines: list[np.ndarray]) -> np.ndarray:
+    """Nearest points (n, 2) on a set of 2D polylines to the points q (n, 2).
+
+    Segments are split to at most 4 x the median segment length first, so that the
+    nearest segment is among the 8 whose midpoints are nearest (a straight cut line is
+    one segment: its midpoint is far from points near its ends).
+    """
+    a = np.vstack([pl[:-1] for pl in polylines])
+    d = np.vstack([pl[1:] for pl in polylines]) - a
+    seg = np.linalg.norm(d, axis=1)
+    k = np.maximum(1, np.ceil(seg / (4 * np.median(seg))).astype(int))
+    i = np.repeat(np.arange(len(a)), k)
+    t0 = np.concatenate([np.arange(kk) / kk for kk in k])
+    a, d = a[i] + t0[:, None] * d[i], d[i] / k[i, None]
+    _, cand = cKDTree(a + 0.5 * d).query(q, k=min(8, len(a)))
+    cand = cand.reshape(len(q), -1)
+    ac, dc = a[cand], d[cand]  # (n, k, 2)
+    t = np.clip(np.einsum("nkj,nkj->nk", q[:, None] - ac, dc) / np.einsum("nkj,nkj->nk", dc, dc), 0, 1)
+    proj = ac + t[..., None] * dc
+    best = np.argmin(np.linalg.norm(proj - q[:, None], axis=2), axis=1)
+    return proj[np.arange(len(q)), best]
+
+
+def _tet_volumes(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    a, b, c, d = (points[tets[:, k]] for k in range(4))
+    return np.einsum("ij,ij->i", np.cross(b - a, c - a), d - a) / 6
+
+
+def snap_to_outline(
+    points: np.ndarray, tets: np.ndarray, side_faces: np.ndarray, geom: SegmentGeometry
+) -> tuple[np.ndarray, dict]:
+    """Move the vertices of the lateral boundary faces onto the outline (in x, y).
+
+    fTetWild's surface lies anywhere within its envelope around the faceted input
+    (epsilon x the bounding-box diagonal, 2 um at 1e-3 on a one-tooth segment), so the
+    fillet it meshes is not the outline's.  Each vertex of a lateral face goes to the
+    nearest point of the outline polyline; where that would shrink a tetrahedron to
+    below a tenth of its volume (or invert it) the vertices of that tetrahedron stay.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, 3) [mm]
+    tets : ndarray of int, shape (m, 4)
+        Positively oriented linear tetrahedra.
+    side_faces : ndarray of int, shape (k, 3)
+        Boundary faces other than the end faces.
+    geom : SegmentGeometry
+
+    Returns
+    -------
+    points : ndarray, shape (n, 3) [mm]
+        A copy, with the snapped vertices moved.
+    info : dict
+        ``snap_max_um``, ``snap_mean_um`` (moves of the vertices) and ``snap_kept``
+        (vertices left where they were).
+    """
+    nodes = np.unique(side_faces)
+    target = _project_onto_polyline(points[nodes, :2], [c.points for c in geom.curves])
+    move = np.zeros((len(points), 2))
+    move[nodes] = target - points[nodes, :2]
+    vol0 = _tet_volumes(points, tets)
+    touched = np.flatnonzero(np.any(np.isin(tets, nodes), axis=1))
+    kept = np.zeros(len(points), dtype=bool)
+    out = points.copy()
+    for _ in range(10):
+        out[:, :2] = points[:, :2] + np.where(kept[:, None], 0.0, move)
+        bad = touched[_tet_volumes(out, tets[touched]) < 0.1 * vol0[touched]]
+        if bad.size == 0:
+            break
+        kept[tets[bad].ravel()] = True
+    else:
+        out = points.copy()
+        kept[:] = True
+    moved = np.linalg.norm(move[nodes], axis=1)
+    info = {
+        "snap_max_um": float(1e3 * moved.max()) if moved.size else 0.0,
+        "snap_mean_um": float(1e3 * moved.mean()) if moved.size else 0.0,
+        "snap_kept": int(np.count_nonzero(kept[nodes])),
+    }
+    return out, info
+
+
+def curve_side_edges(
+    points: np.ndarray, faces6: np.ndarray, geom: SegmentGeometry
+) -> tuple[np.ndarray, dict]:
+    """Put the mid-edge nodes of lateral 6-node faces onto the outline (curved P2).
+
+    A node moves at most a fifth of its edge's length (so the element stays valid);
+    farther ones stay at the midpoint.
+    """
+    mids = faces6[:, 3:].ravel()
+    ends = faces6[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2)
+    mids, first = np.unique(mids, return_index=True)
+    length = np.linalg.norm(points[ends[first, 0]] - points[ends[first, 1]], axis=1)
+    target = _project_onto_polyline(points[mids, :2], [c.points for c in geom.curves])
+    step = np.linalg.norm(target - points[mids, :2], axis=1)
+    ok = step <= 0.2 * length
+    out = points.copy()
+    out[mids[ok], :2] = target[ok]
+    return out, {
+        "curved_mid_max_um": float(1e3 * step[ok].max()) if ok.any() else 0.0,
+        "curved_kept": int((~ok).sum()),
+    }
+
+
 def tetra_mesh(
     points: np.ndarray,
     tets: np.ndarray,
     geom: SegmentGeometry | None,
     order: int = 2,
     tol_mm: float | None = None,
+    snap: bool = True,
 ) -> tuple[meshio.Mesh, dict]:
     """Tagged ``meshio.Mesh`` from a fTetWild tetrahedralisation.
 
@@ -323,6 +436,10 @@ def tetra_mesh(
         Linear or straight-sided second-order cells.
     tol_mm : float, optional
         Tagging tolerance [mm] (default 2 % of the module).
+    snap : bool
+        With an outline: vertices of the lateral faces moved onto it
+        (:func:`snap_to_outline`) and, for P2, their mid-edge nodes too
+        (:func:`curve_side_edges`), so the fillet is the outline's, not fTetWild's.
 
     Returns
     -------
@@ -345,9 +462,16 @@ def tetra_mesh(
     tagged = np.concatenate(list(groups.values()))
     if np.unique(tagged).size != len(faces) or tagged.size != len(faces):
         raise SurfaceError(f"{len(faces) - np.unique(tagged).size} boundary faces got no (or two) names")
+    snapped = {}
+    side = np.concatenate([idx for name, idx in groups.items() if name not in END_FACES])
+    if snap and geom is not None:
+        pts, snapped = snap_to_outline(pts, tets, faces[side], geom)
     if order == 2:
         pts, cells, tri = add_midside_nodes(pts, tets, faces)
         types = ("tetra10", "triangle6")
+        if snap and geom is not None:
+            pts, curved = curve_side_edges(pts, tri[side], geom)
+            snapped |= curved
     else:
         cells, tri, types = tets, faces, ("tetra", "triangle")
     empty = np.zeros(0, np.int64)
@@ -356,6 +480,6 @@ def tetra_mesh(
     mesh = meshio.Mesh(
         pts, [meshio.CellBlock(types[0], cells), meshio.CellBlock(types[1], tri)], cell_sets=sets
     )
-    info = {"tagging": how, "faces": {k: int(len(v)) for k, v in groups.items()}}
+    info = {"tagging": how, "faces": {k: int(len(v)) for k, v in groups.items()}, **snapped}
     logger.info("fTetWild mesh: %d nodes, %d tets, tags %s", len(pts), len(cells), info)
     return mesh, info

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from pipeline.fe3d.mesh_io import to_skfem_3d
 from pipeline.geometry.generate import generate_tooth
@@ -54,9 +55,43 @@ def test_tetwild_mesh_is_tagged_like_the_outline_and_valid(tetwild):
     assert set(mesh.boundaries) == expected
     named = np.concatenate(list(mesh.boundaries.values()))
     assert np.array_equal(np.sort(named), np.sort(mesh.boundary_facets()))
-    # straight-sided P2 from fTetWild: Jacobian constant per element, decent shapes
-    assert quality["min_jacobian_ratio"] == pytest.approx(1.0, abs=1e-9)
+    # lateral faces curved onto the outline: the mid-edge nodes move by about a micron on
+    # edges of tens of microns, so the P2 Jacobian stays far from folding; decent shapes
+    assert 0.5 < quality["min_jacobian_ratio"] < 1.0
     assert quality["min_radius_ratio"] > 0.05
+    # fTetWild's surface is within its envelope (1e-3 x the 2.2 mm diagonal) of the STL
+    assert 0 < info["snap_max_um"] < 2.5 and info["snap_kept"] == 0 and info["curved_kept"] == 0
+
+
+def test_lateral_nodes_lie_on_the_outline_after_snapping(tetwild):
+    geom, tv, tt = tetwild
+    lateral = {c.group for c in geom.curves}
+    # the outline resampled every 0.02 um, an independent check of the projection
+    dense = []
+    for c in geom.curves:
+        seg = np.linalg.norm(np.diff(c.points, axis=0), axis=1)
+        for a, b, n in zip(c.points[:-1], c.points[1:], np.ceil(seg / 2e-5).astype(int), strict=True):
+            dense.append(a + (b - a) * (np.arange(n) / n)[:, None])
+    tree = cKDTree(np.vstack(dense))
+    for snap in (False, True):
+        mesh_io, _ = surface.tetra_mesh(tv, tt, geom, order=2, snap=snap)
+        tri = mesh_io.cells[1].data[np.concatenate([mesh_io.cell_sets[g][1] for g in lateral])]
+        d_vertex = 1e3 * tree.query(mesh_io.points[np.unique(tri[:, :3]), :2])[0].max()
+        d_mid = 1e3 * tree.query(mesh_io.points[np.unique(tri[:, 3:]), :2])[0].max()
+        if snap:  # on the outline, the mid-edge nodes too (curved P2)
+            assert d_vertex < 0.02 and d_mid < 0.02
+        else:  # fTetWild's vertices: within its 2.2 um envelope, not on the outline
+            assert 0.1 < d_vertex < 3.0
+
+
+def test_projection_onto_a_long_straight_segment():
+    # a cut line is one segment beside finely sampled curves: its midpoint is far from
+    # points near its ends, so the nearest segment is not the one with the nearest midpoint
+    fine = np.column_stack([np.linspace(0, 1, 400), np.zeros(400)])
+    cut = np.array([[0.0, 0.0], [0.0, 5.0]])
+    q = np.array([[0.01, 4.9], [-0.02, 0.3], [0.5, 0.001]])
+    got = surface._project_onto_polyline(q, [fine, cut])
+    assert np.allclose(got, [[0.0, 4.9], [0.0, 0.3], [0.5, 0.0]], atol=1e-12)
 
 
 def test_rule_tagging_agrees_with_the_outline_on_the_simple_faces(tetwild):

@@ -121,3 +121,19 @@ def test_pcg_jacobi_solves_a_p2_mass_matrix_to_its_tolerance():
     assert np.allclose(X, ref, rtol=0, atol=1e-7 * np.abs(ref).max())
     with pytest.raises(RuntimeError, match="did not converge"):
         pcg_jacobi(M, B, maxiter=2)
+
+
+def test_pyamg_backend_ignores_and_keeps_the_global_random_state():
+    """pyamg draws from numpy's global RNG; the backend seeds it and restores the caller's."""
+    pytest.importorskip("pyamg")
+    basis, K, D, loads = problem()
+    free = np.setdiff1d(np.arange(basis.N), D)
+    A = K[free][:, free]
+    B = rigid_body_modes(basis)[free]
+    out = []
+    for seed in (1, 2):
+        np.random.seed(seed)  # noqa: NPY002 - the state pyamg would otherwise draw from
+        before = np.random.get_state()[1].copy()  # noqa: NPY002
+        out.append(factorize(A, "pyamg", near_nullspace=B)(loads[0][free]))
+        assert np.array_equal(np.random.get_state()[1], before)  # noqa: NPY002
+    assert np.array_equal(out[0], out[1])  # bit-identical whatever the caller's state

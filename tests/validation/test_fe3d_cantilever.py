@@ -26,11 +26,6 @@ from pipeline.mesh.segment3d import mesh_box
 L, H, E, NU, P = 20.0, 1.0, 206000.0, 0.3, 10.0
 
 
-# slow: besides its 6-40 s, the AMG-CG iteration count of this slender box depended on
-# what ran before it in one process (< 80 alone, 500 = not converged after the full
-# suite, twice on 2026-12-14): issue 5's open AMG-robustness point, kept out of CI
-# until it is understood.
-@pytest.mark.slow
 def test_tip_deflection_and_bending_stress_within_one_percent():
     mesh, _ = to_skfem_3d(mesh_box((L, H, H), 0.25))
     K = assemble_stiffness_3d(mesh, E, NU)
@@ -60,5 +55,7 @@ def test_tip_deflection_and_bending_stress_within_one_percent():
         f"stress error {np.abs(sxx / (P * (L / 2) * (H / 2) / inertia) - 1).max():.4%}, its {rep.iterations}"
     )
     assert np.allclose(sxx, P * (L / 2) * (H / 2) / inertia, rtol=0.01)
-    # iterations: the AMG near-null space works (a missing rotation mode takes hundreds)
-    assert rep.iterations[0] < 80
+    # iterations: the AMG near-null space works (a missing rotation mode takes hundreds);
+    # 36 here and 32-40 from 9 k to 290 k DOF (benchmarks/README.md), the same in every
+    # process now that the hierarchy is seeded and CG is scipy's (pipeline.fe3d.solve)
+    assert rep.solver == "amg" and rep.iterations[0] < 60

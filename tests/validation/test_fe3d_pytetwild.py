@@ -2,9 +2,14 @@
 
 The segment (involute m 0.5, Z 100, one tooth, b = 0.5 mm) is meshed by gmsh (curved
 P2) and, written as STL from gmsh's surface mesh, read back and tetrahedralised by
-fTetWild (envelope 1e-3 of the diagonal, ~8 um), tagged against the outline and solved
-with straight-sided P2.  The brief's bar is 3 % on the root stress; 0.2 - 0.8 % seen.
-fTetWild takes about a minute here, hence slow.
+fTetWild (envelope 1e-3 of the 2.3 mm diagonal), tagged against the outline, its
+lateral nodes snapped onto the outline (curved P2), and solved.  The brief's bar is 3 %
+on the root stress.  Without the snapping fTetWild's surface, anywhere within the
+envelope, read the wave-generator case 1.1 - 1.3 % high (3.0 % once) and the tooth
+load up to 2.5 % high; with it, in 5 runs, WG -0.4 .. -0.1 %, tooth load -0.3 .. +0.5 %,
+combined -1.2 .. -0.3 %, the rest being the stress recovery's point-to-point scatter
+on two different meshes (0.65 % rms along the fillet).  fTetWild is multithreaded and not
+repeatable, and takes about a minute here, hence slow.
 """
 
 from __future__ import annotations
@@ -20,11 +25,6 @@ from pipeline.geometry.involute import build_involute_rack
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=False,
-    reason="known open point of issue 5: after the final gmsh settings (Netgen + high-order optimisation) the "
-    "pytetwild path (straight-sided P2) reads +3.0 % on the first load case (452.5 vs 439.2 MPa), just past 3 %",
-)
 def test_tetwild_root_stress_matches_gmsh():
     outline = generate_tooth(build_involute_rack(0.5), 100)
     fe = FEConfig(teeth=1, face_width_mm=0.5, torque_nm=2.0, engaged_teeth=10)
