@@ -12,7 +12,7 @@ point (the critical point of the combined case) as the surface-tangent stress
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -86,7 +86,7 @@ def analyse_ring(
         extra = tuple(
             (float(ld.point[0]), float(ld.point[1]), ld.patch_width_mm / 4) for ld in loads if ld.tooth in roi
         )
-        sizes = MeshSizes(**{**base.__dict__, "extra_points": extra, "roi_teeth": roi, "algorithm": 5})
+        sizes = replace(base, extra_points=extra, roi_teeth=roi, algorithm=5)
         sm = mesh_segment(geom, sizes)
     else:
         raise ValueError(f"mesher must be 'sectors' or 'gmsh', not {mesher!r}")
