@@ -87,16 +87,35 @@ def mesh_sizes(outline: ToothOutline, cfg_fe: FEConfig, cfg_3d: FE3DConfig, load
 
 
 def build_mesh_3d(geom: SegmentGeometry, b: float, sizes, cfg_3d: FE3DConfig, workdir: Path | None = None):
-    """The meshio tetrahedral mesh of the segment by the configured path; (mesh, info)."""
+    """The meshio tetrahedral mesh of the segment by the configured path; (mesh, info).
+
+    Before any 3D meshing the size rule's tetrahedron count is estimated and the
+    memory of the cheapest solve (AMG-CG) of such a mesh checked against the budget.
+    """
+    from pipeline.fe3d.memory import check_memory, estimate_gb
+
+    def check_size(n_tets: int) -> None:
+        order = cfg_3d.element_order
+        nodes = int((1.5 if order == 2 else 0.2) * n_tets)  # P2: ~1.4-1.7 nodes per tet (measured)
+        need = estimate_gb(nodes, n_tets, order, "amg")["total_gb"]
+        check_memory(
+            need,
+            cfg_3d.max_memory_gb,
+            f"3D P{order} mesh of about {n_tets:,} tetrahedra (estimated before meshing)",
+        )
+
     if cfg_3d.mesher == "gmsh":
         from pipeline.mesh.segment3d import mesh_segment_3d
 
-        sm = mesh_segment_3d(geom, b, sizes, order=cfg_3d.element_order, algorithm=cfg_3d.mesh_algorithm)
+        sm = mesh_segment_3d(
+            geom, b, sizes, order=cfg_3d.element_order, algorithm=cfg_3d.mesh_algorithm, check_size=check_size
+        )
         return sm.mesh, {"mesher": "gmsh", "sizes": sm.sizes, "flags": list(sm.flags)}
     from pipeline.mesh import surface
     from pipeline.mesh.segment3d import mesh_segment_surface, size_background
 
     pts, prisms, h, size = size_background(geom, sizes, (-b / 2, b / 2))
+    check_size(size.info["tetrahedra_estimate"])
     if cfg_3d.surface_path is None:
         with tempfile.TemporaryDirectory() as tmp:
             stl = Path(workdir or tmp) / "segment.stl"

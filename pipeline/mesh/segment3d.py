@@ -103,6 +103,24 @@ class SizeFunction:
         return out
 
 
+#: Tetrahedra per h^3 of a mesh of edge length h: regular tetrahedra fill h^3 with
+#: 6 sqrt(2) = 8.5, which over-counted gmsh's meshes of two segments by 1.35-1.45x
+#: (involute 46 739 tets, CTC 26 085): 6.0 puts them within 5 %.
+TETS_PER_H3 = 6.0
+
+
+def estimate_tetrahedra(xy: np.ndarray, tri: np.ndarray, size: SizeFunction, z_range) -> int:
+    """Tetrahedra a mesh with the size rule at every z would have: sum of 6 A b / h^3
+    over a 2D triangulation (area A, size h at its centroid), before meshing in 3D."""
+    p = xy[tri]
+    area = 0.5 * np.abs(
+        (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])
+    )
+    h = size(p.mean(axis=1))
+    return int(TETS_PER_H3 * (z_range[1] - z_range[0]) * float(np.sum(area / h**3)))
+
+
 def size_background(
     geom: SegmentGeometry, sizes: MeshSizes, z_range: tuple[float, float]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, SizeFunction]:
@@ -135,6 +153,7 @@ def size_background(
     size = SizeFunction(geom, sizes)
     sm = mesh_segment(geom, sizes, order=1)
     xy = sm.mesh.points[:, :2]
+    size.info["tetrahedra_estimate"] = estimate_tetrahedra(xy, sm.mesh.cells[0].data[:, :3], size, z_range)
     lo, hi = xy.min(axis=0), xy.max(axis=0)
     pad = 0.1 * (hi - lo)
     frame = np.array([[lo[0] - pad[0], lo[1] - pad[1]], [hi[0] + pad[0], lo[1] - pad[1]]])
@@ -268,8 +287,14 @@ def mesh_segment_3d(
     sizes: MeshSizes | None = None,
     order: int = 2,
     algorithm: str = "delaunay",
+    check_size=None,
 ) -> SegmentMesh3D:
     """Mesh a segment outline extruded over the face width with tetrahedra.
+
+    ``check_size(n)``, if given, is called with the estimated number of tetrahedra
+    (:func:`estimate_tetrahedra`) before gmsh meshes in 3D, so a mesh that cannot fit
+    (e.g. a sharp-corner micro-fillet resolved across the whole face width) is refused
+    in a second instead of meshed for hours.
 
     Parameters
     ----------
@@ -297,6 +322,8 @@ def mesh_segment_3d(
     if not b > 0:
         raise MeshingError(f"face_width_mm = {b:g}: must be positive")
     bg_pts, bg_prisms, bg_h, size = size_background(geom, sizes, (-b / 2, b / 2))
+    if check_size is not None:
+        check_size(size.info["tetrahedra_estimate"])
     with gmsh_session("flexspline_segment_3d"):
         _extruded_segment(geom, b)
         _mesh_options(order, algorithm)

@@ -191,6 +191,7 @@ def context(run: RunData, pictures: dict, pictures_3d: dict | None = None) -> di
         "t_stiffness": tables.stiffness_table(run),
         "stiffness_comment": STIFFNESS_COMMENT,
         "t_3d": threed.threed_table(run),
+        "errors_3d": threed.errors_3d(run),
         "physics_3d": threed.physics_3d(run),
         "fig_fillet_3d": threed.fig_fillet_line(run),
         "pictures_3d": pictures_3d or {"clim": {}, "items": [], "notes": []},

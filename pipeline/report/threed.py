@@ -33,6 +33,15 @@ def has_3d(run: RunData) -> bool:
     return bool(cases_3d(run))
 
 
+def errors_3d(run: RunData) -> list[str]:
+    """One line per case whose 3D stage failed (its 2D results stand)."""
+    return [
+        f"{c.name}: 3D not computed: {c.metrics['fe3d_error']}"
+        for c in run.ok_cases
+        if "fe3d_error" in c.metrics
+    ]
+
+
 def _plane(run: RunData) -> str:
     return f"plane {run.config.get('fe', {}).get('plane', 'stress')}"
 

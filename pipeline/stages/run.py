@@ -186,12 +186,19 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
 
         progress(case.name, "FE 3D")
         t_3d = time.perf_counter()
-        r3 = analyse_segment_3d(g.flexspline, fe_cfg, cfg.fe3d, progress=lambda s: progress(case.name, s))
-        st.add_solver_timings("fe3d", r3.timings, time.perf_counter() - t_3d)
-        with st.stage("outputs.fe3d"):
-            write_outputs_3d(folder, r3, pictures=cfg.fe3d.pictures)
-        metrics["fe3d"] = metrics_3d(r3)
-        row.update(summary_row_3d(r3, res))
+        try:
+            r3 = analyse_segment_3d(g.flexspline, fe_cfg, cfg.fe3d, progress=lambda s: progress(case.name, s))
+        except PipelineError as exc:  # the 2D results stand; the 3D failure is recorded
+            st.add("fe3d.other", time.perf_counter() - t_3d)
+            progress(case.name, f"FE 3D FAILED: {exc}")
+            metrics["fe3d_error"] = str(exc)
+            row["fe3d_error"] = str(exc)
+        else:
+            st.add_solver_timings("fe3d", r3.timings, time.perf_counter() - t_3d)
+            with st.stage("outputs.fe3d"):
+                write_outputs_3d(folder, r3, pictures=cfg.fe3d.pictures)
+            metrics["fe3d"] = metrics_3d(r3)
+            row.update(summary_row_3d(r3, res))
     row["wall_time_geometry_s"] = t_geom
     row["wall_time_total_s"] = time.perf_counter() - t0
     metrics["wall_time_s"] = row["wall_time_total_s"]
