@@ -288,8 +288,9 @@ class CondensedSystem:
 
     def full(self) -> sp.csr_matrix:
         """K_II as a full symmetric CSR matrix (for backends that need both triangles)."""
-        L = self.lower
-        return (L + sp.triu(L.T, k=1)).tocsr()
+        from pipeline.fe.solve import symmetric_from_lower
+
+        return symmetric_from_lower(self.lower)
 
 
 def assemble_condensed(

@@ -222,6 +222,11 @@ def factorize(
         ) from err
 
 
+def symmetric_from_lower(L: sp.spmatrix) -> sp.csr_matrix:
+    """The full symmetric matrix L + L^T - diag(L) of a lower triangle ``L``."""
+    return (L + sp.triu(L.T, k=1)).tocsr()
+
+
 def factorize_lower(L: sp.spmatrix, backend: str = "auto") -> Solver:
     """:func:`factorize` of the symmetric matrix whose lower triangle is ``L``.
 
@@ -232,8 +237,7 @@ def factorize_lower(L: sp.spmatrix, backend: str = "auto") -> Solver:
         have = available_backends()
         backend = next(name for name in AUTO_ORDER if name in have)
     if backend != "cholmod":
-        L = sp.csr_matrix(L)
-        return factorize((L + sp.triu(L.T, k=1)).tocsr(), backend)
+        return factorize(symmetric_from_lower(sp.csr_matrix(L)), backend)
     from sksparse.cholmod import CholmodError, cholesky
 
     try:

@@ -71,21 +71,17 @@ def cut_size_points(sector: SegmentGeometry, cuts: tuple[int, float]) -> tuple:
     return tuple(out)
 
 
-def _cut_nodes(sm: SegmentMesh, name: str) -> np.ndarray:
-    """Node indices on a cut line, ordered from the tooth-space end to the bore."""
+def _cut_nodes(sm: SegmentMesh, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Node indices on a cut line, ordered from the tooth-space end to the bore, and
+    their distances from that end [mm]."""
     mesh = sm.mesh
     k = next(i for i, b in enumerate(mesh.cells) if b.type.startswith("line"))
     nodes = np.unique(mesh.cells[k].data[mesh.cell_sets[name][k]])
     cut = next(c for c in sm.geometry.curves if c.name == name)
     outer = cut.points[0] if name == "cut_left" else cut.points[-1]
     d = np.hypot(*(mesh.points[nodes, :2] - outer).T)
-    return nodes[np.argsort(d)]
-
-
-def _positions(sm: SegmentMesh, nodes: np.ndarray, name: str) -> np.ndarray:
-    cut = next(c for c in sm.geometry.curves if c.name == name)
-    outer = cut.points[0] if name == "cut_left" else cut.points[-1]
-    return np.hypot(*(sm.mesh.points[nodes, :2] - outer).T)
+    order = np.argsort(d)
+    return nodes[order], d[order]
 
 
 def replicate(sectors: list[SegmentMesh], kinds: list[int], pitch: float) -> meshio.Mesh:
@@ -94,15 +90,12 @@ def replicate(sectors: list[SegmentMesh], kinds: list[int], pitch: float) -> mes
     Copy j's ``cut_left`` nodes are copy j - 1's ``cut_right`` nodes (cyclically).
     The cut lines become interior and are dropped from the boundary groups.
     """
-    info = []
-    for sm in sectors:
-        left, right = _cut_nodes(sm, "cut_left"), _cut_nodes(sm, "cut_right")
-        info.append((left, right))
-    ref = _positions(sectors[0], info[0][0], "cut_left")
+    cuts = [(_cut_nodes(sm, "cut_left"), _cut_nodes(sm, "cut_right")) for sm in sectors]
+    info = [(left, right) for (left, _), (right, _) in cuts]
+    ref = cuts[0][0][1]
     length = ref[-1]
-    for sm, (left, right) in zip(sectors, info, strict=True):
-        for nodes, name in ((left, "cut_left"), (right, "cut_right")):
-            pos = _positions(sm, nodes, name)
+    for left, right in cuts:
+        for (_, pos), name in ((left, "cut_left"), (right, "cut_right")):
             if pos.shape != ref.shape or np.abs(pos - ref).max() > 1e-9 * length:
                 raise ValueError(f"sector cut nodes do not match ({name}): periodic meshing failed")
     z = len(kinds)
