@@ -9,20 +9,24 @@ Backends (all solve the condensed SPD system K_II u_I = f_I - K_ID u_D):
   as near-null space (pyamg); iterative, relative residual ``rtol``.
 
 ``backend="auto"`` takes the first available of :data:`AUTO_ORDER`, ranked by
-``benchmarks/bench_assembly.py`` (2 cores; factor + 3 solves, vector P2, plane stress):
+``benchmarks/bench_assembly.py --no-stock`` (2 cores; factor + 3 solves, vector P2,
+plane stress; each backend in its own process where noted):
 
-=========  =======  =======  =======
-DOFs       cholmod  pardiso  superlu
-=========  =======  =======  =======
-52 k       0.2 s    0.4 s    0.5 s
-203 k      1.4 s    1.4 s    3.7 s
-507 k      3.5 s    4.5 s    14 s
-=========  =======  =======  =======
+=========  ===============  =======  =======
+DOFs       pardiso (MMD)    cholmod  superlu
+=========  ===============  =======  =======
+52 k       0.13 s           0.20 s   0.44 s
+203 k      0.73 s           1.09 s   3.0 s
+507 k      2.1 s            2.8 s    10.6 s
+=========  ===============  =======  =======
 
-CHOLMOD's numbers need an optimised system BLAS (Debian ``libopenblas0-pthread``);
-with the reference BLAS it is as slow as SuperLU. PARDISO needs only ``pip install
-pypardiso`` (x86_64). pyamg's CG is 10x slower than any direct solver on these
-problems (rigid-body near-null space or not) and is never chosen automatically.
+PARDISO runs with minimum-degree ordering in 2D (:data:`PARDISO_ORDERING`: its default
+METIS analysis alone took longer than the whole MMD factorisation); it needs only
+``pip install pypardiso`` (x86_64). CHOLMOD needs SuiteSparse from the system and an
+optimised system BLAS (Debian ``libopenblas0-pthread``); in a process that has already
+run PARDISO (MKL loaded) it was 5-9x slower here (0.19 -> 1.7 s at 52 k DOFs, also with
+one OpenBLAS thread), so it is second. pyamg's CG is 10x slower than any direct solver
+on these problems (rigid-body near-null space or not) and is never chosen automatically.
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ from pipeline.errors import PipelineError
 logger = logging.getLogger(__name__)
 
 #: Preference of ``backend="auto"``: fastest reliable first, SuperLU always last.
-AUTO_ORDER = ("cholmod", "pardiso", "superlu")
+AUTO_ORDER = ("pardiso", "cholmod", "superlu")
 _MODULES = {"cholmod": "sksparse", "pardiso": "pypardiso", "superlu": "scipy", "pyamg": "pyamg"}
 
 #: Largest relative residual |K u - f| / |f| accepted from a backend [-].
@@ -95,24 +99,42 @@ def _mkl_rt_path() -> str:
     return PyPardisoSolver().libmkl._name
 
 
-def _new_pardiso_solver():
+#: PARDISO fill-in orderings (iparm 2).  2D: minimum degree, measured on the default
+#: segment's condensed stiffness (``benchmarks/bench_fe2d.py --only export``, 2 threads):
+#: 144 k DOFs analysis + factor 0.20 + 0.12 s with MMD against 0.58 + 0.11 s with METIS
+#: (PARDISO's default; the fill is the same, 10.8 M); 574 k DOFs 1.1 + 0.75 s against
+#: 2.9 + 0.64 s (fill 58 M against 53 M).  3D keeps METIS (far less fill there).
+PARDISO_ORDERING = {"mmd": 0, "metis": 2, "parallel_metis": 3}
+
+
+def _new_pardiso_solver(ordering: str | None = None):
+    """A pypardiso solver for SPD matrices (mtype 2, upper triangle).
+
+    ``ordering`` (a key of :data:`PARDISO_ORDERING`) switches PARDISO from its default
+    parameters (iparm 1 = 0: METIS) to user parameters with that ordering; every other
+    iparm stays 0, i.e. its default.
+    """
     from pypardiso import PyPardisoSolver
 
     if "PYPARDISO_MKL_RT" in os.environ:
-        return PyPardisoSolver(mtype=2)
-    os.environ["PYPARDISO_MKL_RT"] = _mkl_rt_path()  # pypardiso's documented override
-    try:
-        return PyPardisoSolver(mtype=2)
-    finally:
-        del os.environ["PYPARDISO_MKL_RT"]
+        solver = PyPardisoSolver(mtype=2)
+    else:
+        os.environ["PYPARDISO_MKL_RT"] = _mkl_rt_path()  # pypardiso's documented override
+        try:
+            solver = PyPardisoSolver(mtype=2)
+        finally:
+            del os.environ["PYPARDISO_MKL_RT"]
+    if ordering is not None:
+        solver.set_iparm(1, 1)
+        solver.set_iparm(2, PARDISO_ORDERING[ordering])
+    return solver
 
 
-def _factor_pardiso(A: sp.csr_matrix) -> Solver:
+def _factor_pardiso(upper: sp.csr_matrix, ordering: str | None = "mmd") -> Solver:
+    """PARDISO factor of the SPD matrix whose upper triangle (CSR, sorted) is ``upper``."""
     from pypardiso.pardiso_wrapper import PyPardisoError
 
-    upper = sp.triu(A, format="csr")
-    upper.sort_indices()
-    solver = _new_pardiso_solver()  # mtype 2: real symmetric positive definite, upper triangle
+    solver = _new_pardiso_solver(ordering)
     try:
         solver.factorize(upper)
     except PyPardisoError as err:  # -4: zero pivot, i.e. singular / not positive definite
@@ -209,7 +231,7 @@ def factorize(
     factories = {
         "superlu": _factor_superlu,
         "cholmod": _factor_cholmod,
-        "pardiso": _factor_pardiso,
+        "pardiso": lambda M: _factor_pardiso(_sorted(sp.triu(M, format="csr"))),
         "pyamg": lambda M: _factor_pyamg(M, near_nullspace, rtol),
     }
     if backend not in factories:
@@ -220,6 +242,11 @@ def factorize(
         raise SolverError(
             f"{backend} could not factorise the stiffness ({err}); are all rigid-body modes suppressed?"
         ) from err
+
+
+def _sorted(M: sp.csr_matrix) -> sp.csr_matrix:
+    M.sort_indices()
+    return M
 
 
 def symmetric_from_lower(L: sp.spmatrix) -> sp.csr_matrix:
@@ -236,6 +263,13 @@ def factorize_lower(L: sp.spmatrix, backend: str = "auto") -> Solver:
     if backend == "auto":
         have = available_backends()
         backend = next(name for name in AUTO_ORDER if name in have)
+    if backend == "pardiso":  # the upper triangle in CSR is L^T's CSC arrays: no copy
+        try:
+            return _factor_pardiso(_sorted(sp.csc_matrix(L, dtype=np.float64).T))
+        except RuntimeError as err:
+            raise SolverError(
+                f"pardiso could not factorise the stiffness ({err}); are all rigid-body modes suppressed?"
+            ) from err
     if backend != "cholmod":
         return factorize(symmetric_from_lower(sp.csr_matrix(L)), backend)
     from sksparse.cholmod import CholmodError, cholesky
