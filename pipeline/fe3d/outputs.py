@@ -20,7 +20,7 @@ import meshio
 import numpy as np
 
 from pipeline.fe.flexspline import CASES
-from pipeline.fe3d.root import fillet_line
+from pipeline.fe3d.root import fillet_line, section_outliers
 
 
 def _cells(res):
@@ -80,6 +80,9 @@ def fillet_line_columns(res) -> dict:
         cols[f"{case}_side"] = line["side"]
         cols[f"{case}_segment"] = line["segment"]
         cols[f"{case}_radius_mm"] = line["radius_mm"]
+        bad, dep, _ = section_outliers(line["s1_mpa"])
+        cols[f"{case}_departure_pct"] = 100 * dep  # from the line through its neighbours
+        cols[f"{case}_outlier"] = bad  # left out of the reported maximum
     return cols
 
 

@@ -5,6 +5,14 @@ lower flank of every tooth side) is sampled at ``z_stations`` sections from z = 
 +b/2 on the curved boundary faces of its own group, so a (tooth, side, segment, local)
 index names the same material line as in 2D and ``z_mm`` says where across the face
 width a value sits.
+
+The 3D stage runs one mesh level, so a section's value carries the local mesh's error:
+on the default segments the central tooth's largest root tension scatters by 1-2 %
+from section to section in the interior, where the true line is smooth (prismatic
+segment, loads smooth in z), and once (S-tooth, 430 k tets) one section read 16 % above
+its neighbours. :func:`section_outliers` finds such sections; :func:`summarise` leaves
+them out of the reported maximum and lists them, with the scatter, so a single-section
+artefact is never the reported 3D maximum.
 """
 
 from __future__ import annotations
@@ -98,31 +106,100 @@ def fillet_line(samples: dict, case: str, tooth: int) -> dict:
     return {k: np.array(v) if k in ("z_mm", "s1_mpa", "radius_mm") else v for k, v in out.items()}
 
 
+#: A section is an outlier when it departs from the straight line fitted (least squares)
+#: through its neighbours (up to two on each side, the end sections not among them) by
+#: more than the larger of these: OUTLIER_FLOOR (5 %: 2.5-5 x the 1-2 % section-to-section
+#: scatter of the default 3D segments) and OUTLIER_K robust standard deviations of all
+#: interior sections' departures.  A straight-line reference follows the 'linear' load
+#: distribution and the coning exactly.
+OUTLIER_FLOOR = 0.05
+OUTLIER_K = 5.0
+
+
+def section_outliers(
+    values: np.ndarray, floor: float = OUTLIER_FLOOR, k: float = OUTLIER_K
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Sections whose value departs from the line through their neighbours.
+
+    Parameters
+    ----------
+    values : ndarray, shape (nz,)
+        A root stress at equally spaced sections, in z order [MPa].
+    floor, k : float
+        See :data:`OUTLIER_FLOOR`, :data:`OUTLIER_K`.
+
+    Returns
+    -------
+    outlier : ndarray of bool, shape (nz,)
+        Never true at the two end sections: the free end faces change the stress
+        physically within about a rim thickness of them (25 % on the default segments),
+        so they are neither judged nor used as neighbours.
+    departure : ndarray, shape (nz,)
+        value / neighbours' line at the section - 1 (NaN at the ends) [-].
+    scatter : float
+        1.4826 x the median |departure| of the interior sections (a robust standard
+        deviation of the section-to-section scatter) [-]; NaN with fewer than 5 sections.
+    """
+    v = np.asarray(values, dtype=float)
+    n = v.size
+    dep = np.full(n, np.nan)
+    out = np.zeros(n, dtype=bool)
+    if n < 5:
+        return out, dep, float("nan")
+    for i in range(1, n - 1):
+        j = np.array([m for m in range(i - 2, i + 3) if m != i and 1 <= m <= n - 2])
+        slope, icpt = np.polyfit(j - i, v[j], 1)
+        dep[i] = v[i] / icpt - 1.0 if icpt != 0 else np.nan
+    inner = dep[1:-1]
+    scatter = float(1.4826 * np.nanmedian(np.abs(inner)))
+    limit = max(floor, k * scatter)
+    out[1:-1] = np.abs(inner) > limit
+    return out, dep, scatter
+
+
 def summarise(samples: dict, tooth: int) -> dict:
-    """Per case: mid-plane root maximum, the maximum over the face width and where it sits."""
+    """Per case: mid-plane root maximum, the maximum over the face width and where it sits.
+
+    Sections flagged by :func:`section_outliers` are left out of ``max_tension_mpa``
+    (``max_tension_raw_mpa`` keeps them) and listed in ``outlier_sections``; a flagged
+    mid-plane section is replaced by the line through its neighbours
+    (``mid_plane_from_neighbours``).  ``section_scatter_pct`` is the robust scatter of
+    the interior sections: the noise of this one 3D mesh level.
+    """
     out = {}
     for c in CASES:
         line = fillet_line(samples, c, tooth)
+        s1 = line["s1_mpa"]
+        bad, dep, scatter = section_outliers(s1)
         mid = int(np.argmin(np.abs(line["z_mm"])))
-        top = int(np.argmax(line["s1_mpa"]))
+        good = np.flatnonzero(~bad)
+        top = int(good[np.argmax(s1[good])])
+        mid_value = float(s1[mid])
+        if bad[mid]:
+            mid_value = float(s1[mid] / (1.0 + dep[mid]))
         on = np.flatnonzero(samples["tooth"] == tooth)
         out[c] = {
-            "mid_plane_max_tension_mpa": float(line["s1_mpa"][mid]),
+            "mid_plane_max_tension_mpa": mid_value,
+            "mid_plane_from_neighbours": bool(bad[mid]),
             "mid_plane_max_tension_at": {
                 "side": line["side"][mid],
                 "segment": line["segment"][mid],
                 "radius_mm": float(line["radius_mm"][mid]),
             },
-            "max_tension_mpa": float(line["s1_mpa"][top]),
+            "max_tension_mpa": float(s1[top]),
+            "max_tension_raw_mpa": float(s1.max()),
             "max_tension_z_mm": float(line["z_mm"][top]),
+            "section_scatter_pct": 100 * scatter if np.isfinite(scatter) else None,
+            "outlier_sections": [
+                {"z_mm": float(line["z_mm"][i]), "s1_mpa": float(s1[i]), "departure_pct": 100 * float(dep[i])}
+                for i in np.flatnonzero(bad)
+            ],
             "max_tension_at": {
                 "side": line["side"][top],
                 "segment": line["segment"][top],
                 "radius_mm": float(line["radius_mm"][top]),
             },
-            "end_over_mid": float(max(line["s1_mpa"][0], line["s1_mpa"][-1]) / line["s1_mpa"][mid])
-            if line["s1_mpa"][mid] != 0
-            else None,
+            "end_over_mid": float(max(s1[0], s1[-1]) / mid_value) if mid_value != 0 else None,
             "max_compression_mpa": float(samples[f"{c}_s3"][on].min()),
             "max_von_mises_mpa": float(samples[f"{c}_vm"][on].max()),
         }

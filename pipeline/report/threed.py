@@ -52,9 +52,12 @@ def threed_table(run: RunData) -> Table | None:
     if not cases:
         return None
     t = Table(
-        "2D (plane stress, finest level) against the 3D segment (one mesh level, no error estimate): "
-        "central-tooth maximum principal root stress at the mid-plane and the maximum across the face "
-        "width with its axial position z (0 = mid-plane).",
+        "2D (plane stress, finest level) against the 3D segment (one mesh level, no Richardson error "
+        "estimate): central-tooth maximum principal root stress at the mid-plane and the maximum across "
+        "the face width with its axial position z (0 = mid-plane); scatter: the robust section-to-section "
+        "scatter of the 3D fillet line, the noise of its one mesh level; sections more than "
+        "max(5 %, 5 x scatter) off the line through their neighbours are mesh artefacts, listed below "
+        "and left out.",
         [
             "case",
             "load case",
@@ -63,6 +66,7 @@ def threed_table(run: RunData) -> Table | None:
             "3D / 2D [-]",
             "3D max [MPa]",
             "at z [mm]",
+            "scatter [%]",
             "3D DOFs [-]",
         ],
         tid="tab-3d",
@@ -82,9 +86,17 @@ def threed_table(run: RunData) -> Table | None:
                     num(mid / two, ".3f") if mid and two else "–",
                     num(e3.get("max_tension_mpa")),
                     num(e3.get("max_tension_z_mm"), ".2f"),
+                    num(e3.get("section_scatter_pct"), ".1f"),
                     str(f3.get("dofs", "–")),
                 ]
             )
+            for o in e3.get("outlier_sections", []):
+                t.note(
+                    f"{c.name}, {LOAD_CASE_LABELS[lc]}: the section z = {o['z_mm']:.2f} mm reads "
+                    f"{o['s1_mpa']:.1f} MPa, {o['departure_pct']:+.1f} % off its neighbours: a mesh artefact "
+                    f"at this 3D level, left out of the 3D maximum ({num(e3.get('max_tension_mpa'))} MPa without it)"
+                    + ("; the mid-plane value is read off the line through its neighbours." if e3.get("mid_plane_from_neighbours") else ".")
+                )
     t.note(
         "A 3D mid-plane above the plane-stress 2D value is expected for a face width that is not thin "
         "(the free end faces are the only plane-stress-like part); see issue 5's 3D-vs-2D check."
@@ -124,7 +136,12 @@ def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
             two = c.metrics["root_stress"][lc].get("max_tension_mpa_finest_level")
             if two is not None:
                 ax.axhline(two, color=col, ls="--", lw=1.0)
-            k = int(np.argmax(s1))
+            bad = np.asarray(c.fillet_3d.get(f"{lc}_outlier", np.zeros(len(z))), dtype=str)
+            bad = np.isin(np.char.lower(bad), ("true", "1", "1.0"))
+            if bad.any():
+                ax.plot(z[bad], s1[bad], marker="x", ms=10, mew=2.0, color="k", ls="none")
+            good = np.flatnonzero(~bad)
+            k = int(good[np.argmax(s1[good])])
             ax.plot(z[k], s1[k], marker="*", ms=14, mfc=col, mec="k", mew=0.8, ls="none")
         ax.set_title(LOAD_CASE_LABELS[lc], fontsize=10)
         ax.set_xlabel("axial position z [mm] (0 = mid-plane)")
@@ -135,10 +152,17 @@ def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
         plt.Line2D([], [], color="0.3", lw=1.5, marker="o", ms=3),
         plt.Line2D([], [], color="0.3", ls="--", lw=1.0),
         plt.Line2D([], [], color="0.3", marker="*", ms=12, mec="k", ls="none"),
+        plt.Line2D([], [], color="k", marker="x", ms=9, mew=2.0, ls="none"),
     ]
-    words = ["3D, largest root tension at each section", f"2D ({_plane(run)}, finest level)", "3D maximum"]
-    fig.legend(handles + style, labels + words, loc="lower center", ncol=len(handles) + 3, frameon=False)
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    words = [
+        "3D, largest root tension at each section",
+        f"2D ({_plane(run)}, finest level)",
+        "3D maximum",
+        "outlier section (left out)",
+    ]
+    ncol = (len(handles) + len(words) + 1) // 2  # two rows: the case names are long
+    fig.legend(handles + style, labels + words, loc="lower center", ncol=ncol, frameon=False)
+    fig.tight_layout(rect=(0, 0.13, 1, 1))
     tops = []
     for c in cases:
         e = max_3d(c, "combined")
@@ -148,7 +172,9 @@ def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
         "Root stress along the fillet line across the face width (fillet_line_3d.csv): at each of the "
         "3D sections z, the largest maximum principal stress [MPa] on the central tooth's root (fillet, "
         "root land and lower flank of both sides) for each load case; dashed: the 2D value of the same "
-        f"case ({_plane(run)}, finest mesh level); stars: the 3D maximum. Combined case maxima: "
+        f"case ({_plane(run)}, finest mesh level); stars: the 3D maximum; crosses: sections more than "
+        "max(5 %, 5 x the line's scatter) off the line through their neighbours (single-section mesh "
+        "artefacts of the one 3D level), left out of the maximum. Combined case maxima: "
         + "; ".join(tops)
         + "."
         + "".join(_side_notes(c) for c in cases)
