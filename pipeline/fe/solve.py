@@ -103,7 +103,9 @@ def _mkl_rt_path() -> str:
 #: segment's condensed stiffness (``benchmarks/bench_fe2d.py --only export``, 2 threads):
 #: 144 k DOFs analysis + factor 0.20 + 0.12 s with MMD against 0.58 + 0.11 s with METIS
 #: (PARDISO's default; the fill is the same, 10.8 M); 574 k DOFs 1.1 + 0.75 s against
-#: 2.9 + 0.64 s (fill 58 M against 53 M).  3D keeps METIS (far less fill there).
+#: 2.9 + 0.64 s (fill 58 M against 53 M).  3D keeps the default METIS: on the 40 k-DOF
+#: P2 segment of benchmarks/export_fe3d.py MMD gave 15 % more fill and no faster factor
+#: (0.47 s against 0.44-0.46 s).
 PARDISO_ORDERING = {"mmd": 0, "metis": 2, "parallel_metis": 3}
 
 
