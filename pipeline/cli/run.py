@@ -189,12 +189,23 @@ def _print_summary(rows: list[dict], out: Path, times: dict | None = None) -> No
         if r.get("status") != "ok":
             print(f"{r['case']:22s} {'FAILED':8s} {r.get('error', '')}")
             continue
+        if "combined_max_tension_mpa" not in r:  # 3D only: the 3D maxima across the face width
+            print(
+                f"{r['case']:22s} {'ok (3D)':8s} {f(r.get('fe3d_wave_generator_max_tension_mpa')):>9s} "
+                f"{f(r.get('fe3d_tooth_load_max_tension_mpa')):>11s} "
+                f"{f(r.get('fe3d_combined_max_tension_mpa')):>11s} {'-':>7s} {'-':>11s}"
+            )
+            continue
         print(
             f"{r['case']:22s} {'ok':8s} {f(r['wave_generator_max_tension_mpa']):>9s} "
             f"{f(r['tooth_load_max_tension_mpa']):>11s} {f(r['combined_max_tension_mpa']):>11s} "
             f"{f(r['fe_over_iso'], '.3f'):>7s} {f(r['tooth_stiffness_n_per_mm_um']):>11s}"
         )
     print("(root stress = max principal on the central tooth's root; '-' = not converged, see metrics.json)")
+    if any(r.get("status") == "ok" and "combined_max_tension_mpa" not in r for r in rows):
+        print(
+            "(ok (3D): 3D-only run, fe3d.run_2d = false: the 3D segment's maxima across the face width; no 2D)"
+        )
     if times:
         parts = ", ".join(f"{k} {v:.1f}" for k, v in sorted(times["parts_s"].items(), key=lambda kv: -kv[1]))
         print(

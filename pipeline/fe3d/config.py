@@ -17,7 +17,9 @@ class FE3DConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     enabled: bool = Field(False, description="run the 3D analysis")
-    run_2d: bool = Field(True, description="when enabled, also run the 2D analysis (false: 3D only)")
+    run_2d: bool = Field(
+        True, description="also run the 2D analysis and the whole ring (false: 3D only; needs enabled)"
+    )
     teeth: int | None = Field(None, ge=1, le=41, description="teeth in the 3D segment; default fe.teeth")
     mesher: Literal["gmsh", "pytetwild"] = Field(
         "gmsh", description="gmsh extrusion, or the generated segment written as STL and tetrahedralised"
@@ -63,4 +65,9 @@ class FE3DConfig(BaseModel):
     def _check(self) -> FE3DConfig:
         if self.surface_path is not None and self.mesher != "pytetwild":
             raise ValueError("surface_path needs mesher = 'pytetwild'")
+        if not self.run_2d and not self.enabled:
+            raise ValueError(
+                "fe3d.run_2d = false (3D only) needs fe3d.enabled = true; allowed: enabled = true with "
+                "run_2d = false, or run_2d = true"
+            )
         return self

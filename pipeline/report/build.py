@@ -17,7 +17,7 @@ import jinja2
 
 from pipeline.errors import OutputError
 from pipeline.report import charts, engagement, figures, inputs, paper, tables, threed, validation
-from pipeline.report.data import LOAD_CASE_LABELS, RunData, read_run
+from pipeline.report.data import LOAD_CASE_LABELS, NOT_RUN_2D, RunData, read_run
 from pipeline.report.pictures import render_pictures
 from pipeline.report.pictures3d import render_pictures_3d
 from pipeline.report.refs import references
@@ -85,6 +85,44 @@ def _findings(run: RunData) -> list[str]:
     return out
 
 
+def _findings_3d(run: RunData) -> list[str]:
+    """The summary of a 3D-only run: the 3D central-tooth maxima across the face width."""
+    out = [
+        f"2D segment analysis {NOT_RUN_2D}: the root stresses below are the 3D segment's, on one mesh "
+        "level with no refinement study (no error estimate)."
+    ]
+    tops = {}
+    for c in threed.cases_3d(run):
+        e = threed.max_3d(c, "combined")
+        if e.get("max_tension_mpa") is not None:
+            tops[c.name] = (e["max_tension_mpa"], e.get("max_tension_z_mm"))
+    if tops:
+        lo = min(tops, key=lambda k: tops[k][0])
+        hi = max(tops, key=lambda k: tops[k][0])
+
+        def at(name: str) -> str:
+            v, z = tops[name]
+            return f"{name} {v:.1f} MPa" + (f" (at z = {z:.2f} mm)" if z is not None else "")
+
+        out.append(
+            "3D combined (WG + tooth load) central-tooth root stress, maximum across the face width: "
+            f"lowest {at(lo)}, highest {at(hi)}."
+        )
+    shares = {}
+    for c in threed.cases_3d(run):
+        wg = threed.max_3d(c, "wave_generator").get("max_tension_mpa")
+        comb = threed.max_3d(c, "combined").get("max_tension_mpa")
+        if wg is not None and comb:
+            shares[c.name] = 100 * wg / comb
+    if shares:
+        listed = ", ".join(f"{k} {v:.0f} %" for k, v in shares.items())
+        out.append(f"3D WG-only root maximum as a share of the combined one: {listed}.")
+    for c in run.cases:
+        if not c.ok:
+            out.append(f"{c.name}: FAILED - {c.row.get('error', 'no error message')}.")
+    return out
+
+
 def _physics(run: RunData) -> list[dict]:
     texts: dict[str, list[str]] = {}
     for c in run.ok_cases:
@@ -147,7 +185,9 @@ def context(run: RunData, pictures: dict, pictures_3d: dict | None = None) -> di
     """Everything the template shows, as plain values, tables and base64 images.
 
     ``pictures`` and ``pictures_3d`` are :func:`pipeline.report.pictures.render_pictures`
-    and :func:`pipeline.report.pictures3d.render_pictures_3d` (None: no 3D segment).
+    and :func:`pipeline.report.pictures3d.render_pictures_3d` (None: no 3D segment).  In a
+    3D-only run (:attr:`pipeline.report.data.RunData.two_d` false) the 2D parts are left
+    empty and the findings are about the 3D results.
     """
     fe = run.config.get("fe", {})
     failed = [
@@ -155,7 +195,9 @@ def context(run: RunData, pictures: dict, pictures_3d: dict | None = None) -> di
     ]
     missing = list(run.missing) + [f"{c.name}/{m}" for c in run.cases for m in c.missing]
     clims = [(LOAD_CASE_LABELS[lc], f"{lo:g} to {hi:g} MPa") for lc, (lo, hi) in pictures["clim"].items()]
-    return {
+    fe3d = run.config.get("fe3d", {})
+    two_d = run.two_d
+    out = {
         "title": f"Flexspline tooth root stress and stiffness: {run.config.get('name', run.folder.name)}",
         "description": run.config.get("description", ""),
         "folder": str(run.folder),
@@ -166,30 +208,19 @@ def context(run: RunData, pictures: dict, pictures_3d: dict | None = None) -> di
         "failed": failed,
         "n_cases": len(run.cases),
         "missing": missing,
-        "findings": _findings(run),
+        "two_d": two_d,
+        "not_run_2d": NOT_RUN_2D,
+        "findings": _findings(run) if two_d else _findings_3d(run),
         "generator": f"{fe.get('generator', '?')} (prescribed bore shape w = w0 cos 2phi)",
         "segment_teeth": fe.get("teeth", "?"),
-        "physics": _physics(run),
-        "omitted": inputs.OMITTED,
+        "segment_teeth_3d": fe3d.get("teeth") or fe.get("teeth", "?"),
+        "omitted": inputs.OMITTED if two_d else inputs.OMITTED_3D,
         "t_gear": inputs.gear_table(run),
         "t_profile_inputs": inputs.profile_table(run),
         "t_fe": inputs.fe_table(run),
         "t_geometry": inputs.geometry_table(run),
         "t_manifest": inputs.versions_table(run),
         "fig_profiles": figures.fig_profiles(run),
-        "t_root": tables.root_stress_table(run),
-        "fig_bars": charts.fig_root_bars(run),
-        "clims": clims,
-        "pictures": pictures["items"],
-        "picture_notes": pictures["notes"],
-        "fig_root": figures.fig_root_profiles(run),
-        "has_ring": any("ring" in c.metrics for c in run.ok_cases),
-        "fig_cycle": figures.fig_cycle(run),
-        "t_cycle": tables.cycle_table(run),
-        "cycle_notes": _cycle_notes(run),
-        "stiffness_definition": _stiffness_definition(run),
-        "t_stiffness": tables.stiffness_table(run),
-        "stiffness_comment": STIFFNESS_COMMENT,
         "t_3d": threed.threed_table(run),
         "errors_3d": threed.errors_3d(run),
         "physics_3d": threed.physics_3d(run),
@@ -202,19 +233,69 @@ def context(run: RunData, pictures: dict, pictures_3d: dict | None = None) -> di
         "t_engagement": engagement.engagement_table(run),
         "fig_backlash": engagement.backlash_figure(run),
         "engagement_pictures": engagement.case_pictures(run),
+        "validation_intro": VALIDATION_INTRO,
+        "stiffness_comment": STIFFNESS_COMMENT,
+        "thin_ring_comment": THIN_RING_COMMENT,
+        "references": references([c.family for c in run.cases]),
+    }
+    out.update(_context_2d(run, pictures, clims) if two_d else _CONTEXT_2D_ABSENT)
+    return out
+
+
+#: The 2D parts of :func:`context` in a 3D-only run (the template shows "not run" instead).
+_CONTEXT_2D_ABSENT = {
+    "physics": [],
+    "t_root": None,
+    "fig_bars": None,
+    "clims": [],
+    "pictures": [],
+    "picture_notes": [],
+    "fig_root": None,
+    "has_ring": False,
+    "fig_cycle": None,
+    "t_cycle": None,
+    "cycle_notes": [],
+    "stiffness_definition": "not recorded",
+    "t_stiffness": None,
+    "t_convergence": None,
+    "fig_convergence": None,
+    "t_iso": None,
+    "fig_validation": None,
+    "validation_comments": [],
+    "t_thin_ring": None,
+    "t_ring_check": None,
+    "magnitude_note": "",
+    "t_paper": None,
+    "claims": [],
+}
+
+
+def _context_2d(run: RunData, pictures: dict, clims: list) -> dict:
+    """The parts of :func:`context` made from the 2D segment and ring results."""
+    return {
+        "physics": _physics(run),
+        "t_root": tables.root_stress_table(run),
+        "fig_bars": charts.fig_root_bars(run),
+        "clims": clims,
+        "pictures": pictures["items"],
+        "picture_notes": pictures["notes"],
+        "fig_root": figures.fig_root_profiles(run),
+        "has_ring": any("ring" in c.metrics for c in run.ok_cases),
+        "fig_cycle": figures.fig_cycle(run),
+        "t_cycle": tables.cycle_table(run),
+        "cycle_notes": _cycle_notes(run),
+        "stiffness_definition": _stiffness_definition(run),
+        "t_stiffness": tables.stiffness_table(run),
         "t_convergence": tables.convergence_table(run),
         "fig_convergence": charts.fig_convergence(run),
-        "validation_intro": VALIDATION_INTRO,
         "t_iso": validation.iso_lewis_table(run),
         "fig_validation": charts.fig_validation_bars(run),
         "validation_comments": validation.iso_lewis_comments(run),
         "t_thin_ring": validation.thin_ring_table(run),
-        "thin_ring_comment": THIN_RING_COMMENT,
         "t_ring_check": tables.ring_check_table(run),
         "magnitude_note": paper.magnitude_note(run),
         "t_paper": paper.paper_table(run),
         "claims": paper.stress_claims(run) + paper.ratio_claims(run),
-        "references": references([c.family for c in run.cases]),
     }
 
 
@@ -250,7 +331,7 @@ def build_report(folder: str | Path) -> Path:
     """
     t0 = time.perf_counter()
     run = read_run(folder)
-    pictures = render_pictures(run)
+    pictures = render_pictures(run) if run.two_d else {"clim": {}, "items": [], "notes": []}
     t_pictures = time.perf_counter() - t0
     pictures_3d, extra = None, ""
     if threed.has_3d(run):

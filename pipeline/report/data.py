@@ -8,7 +8,8 @@ stage ran ``engagement.json`` / ``engagement.csv`` and, where the 3D segment ran
 (``metrics.json`` has ``fe3d``), ``solution_3d.vtu``, ``root_stress_3d.csv``,
 ``fillet_line_3d.csv`` and the 3D stage's ``stress_3d_<load case>.png``.  Missing optional files leave
 the matching part of the report empty with a note; a missing or unreadable
-``summary.json`` is an error.
+``summary.json`` is an error.  A case of a 3D-only run (``[fe3d] run_2d = false``:
+``metrics.json`` has no ``root_stress``) has no 2D files, and none are expected.
 """
 
 from __future__ import annotations
@@ -21,6 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import PipelineError
+
+#: What the report says in place of the 2D parts of a 3D-only run.
+NOT_RUN_2D = "not run (3D-only run, fe3d.run_2d = false)"
 
 #: Load cases in the order the report shows them (keys of metrics.json root_stress).
 LOAD_CASES = ("wave_generator", "tooth_load", "combined")
@@ -94,6 +98,11 @@ class CaseData:
     def family(self) -> str:
         return str(self.row.get("family", "?"))
 
+    @property
+    def has_2d(self) -> bool:
+        """True if the case has 2D segment results (``metrics.json`` ``root_stress``)."""
+        return self.metrics is not None and "root_stress" in self.metrics
+
 
 @dataclass(frozen=True)
 class RunData:
@@ -124,6 +133,18 @@ class RunData:
     @property
     def ok_cases(self) -> tuple[CaseData, ...]:
         return tuple(c for c in self.cases if c.ok and c.metrics is not None)
+
+    @property
+    def two_d(self) -> bool:
+        """False for a 3D-only run (``[fe3d] enabled = true, run_2d = false``), else True.
+
+        Read from the cases that ran (none has 2D results); with none, from the
+        resolved config.
+        """
+        if self.ok_cases:
+            return any(c.has_2d for c in self.ok_cases)
+        fe3d = self.config.get("fe3d", {})
+        return not (fe3d.get("enabled") and fe3d.get("run_2d") is False)
 
 
 def _read_json(path: Path, required: bool) -> dict | None:
@@ -220,9 +241,10 @@ def read_case(folder: Path, row: dict) -> CaseData:
         kw["rack"] = _xy(p)
     if (p := opt("tooth.csv")) is not None:
         kw["tooth"] = _xy(p)
-    if (p := opt("root_stress.csv")) is not None:
-        kw["root"] = read_columns(p)
-    kw["vtu"] = opt("solution.vtu")
+    if metrics is None or "root_stress" in metrics:  # not in a 3D-only run
+        if (p := opt("root_stress.csv")) is not None:
+            kw["root"] = read_columns(p)
+        kw["vtu"] = opt("solution.vtu")
     if (folder / "ring_root_stress.csv").is_file():
         kw["ring_root"] = read_columns(folder / "ring_root_stress.csv", where={"tooth": "0"})
     if (folder / "engagement.json").is_file():

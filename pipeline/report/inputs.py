@@ -20,6 +20,21 @@ OMITTED = (
     "Residual, thermal and dynamic stresses, friction and wear; the material is linear elastic.",
 )
 
+#: :data:`OMITTED` for a 3D-only run (``[fe3d] run_2d = false``): the items on the 2D
+#: section's idealisation replaced by the 3D segment's.
+OMITTED_3D = (
+    OMITTED[0],
+    "The cup (or hat) of the flexspline: the 3D segment is a slice of a ring over the face width; "
+    "the diaphragm is absent, and coning enters only as the prescribed bore tilt when "
+    "fe3d.coning_cup_length_mm is set.",
+    OMITTED[2],
+    OMITTED[3],
+    "Mesh convergence: the 3D segment is solved on one mesh level (no refinement study), so its "
+    "stresses carry no error estimate; the tooth load's spread across the face width is prescribed "
+    "(fe3d.load_distribution), not found from contact.",
+    OMITTED[5],
+)
+
 
 def rim_thickness_mm(run: RunData, case) -> float | None:
     """Rim thickness s the run used (config value or the default 0.01 m Z_f), mm."""

@@ -1,7 +1,7 @@
 """The report's 3D section, when a run had ``[fe3d] enabled = true``.
 
 - :func:`threed_table`: central-tooth root stress, 2D finest level against the 3D
-  mid-plane and the 3D maximum over the face width.
+  mid-plane and the 3D maximum over the face width (2D columns "–" in a 3D-only run).
 - :func:`fig_fillet_line`: the largest root tension of the central tooth at every
   section z across the face width (``fillet_line_3d.csv``) against the 2D value.
 - the stress pictures: :func:`pipeline.report.pictures3d.render_pictures_3d`.
@@ -13,7 +13,7 @@ import logging
 
 import numpy as np
 
-from pipeline.report.data import LOAD_CASE_LABELS, LOAD_CASES, CaseData, RunData
+from pipeline.report.data import LOAD_CASE_LABELS, LOAD_CASES, NOT_RUN_2D, CaseData, RunData
 from pipeline.report.figures import case_colors, plt, to_base64
 from pipeline.report.fmt import Table, num
 
@@ -42,6 +42,11 @@ def errors_3d(run: RunData) -> list[str]:
     ]
 
 
+def finest_2d(case: CaseData, lc: str) -> float | None:
+    """The 2D finest-level central-tooth root maximum, MPa; None without 2D results."""
+    return case.metrics.get("root_stress", {}).get(lc, {}).get("max_tension_mpa_finest_level")
+
+
 def _plane(run: RunData) -> str:
     return f"plane {run.config.get('fe', {}).get('plane', 'stress')}"
 
@@ -51,9 +56,14 @@ def threed_table(run: RunData) -> Table | None:
     cases = cases_3d(run)
     if not cases:
         return None
+    head = (
+        "2D (plane stress, finest level) against the 3D segment (one mesh level, no Richardson error estimate)"
+        if run.two_d
+        else "The 3D segment (one mesh level, no Richardson error estimate; the 2D columns show – as the 2D "
+        "analysis was not run: 3D-only run, fe3d.run_2d = false)"
+    )
     t = Table(
-        "2D (plane stress, finest level) against the 3D segment (one mesh level, no Richardson error "
-        "estimate): central-tooth maximum principal root stress at the mid-plane and the maximum across "
+        f"{head}: central-tooth maximum principal root stress at the mid-plane and the maximum across "
         "the face width with its axial position z (0 = mid-plane); scatter: the robust section-to-section "
         "scatter of the 3D fillet line, the noise of its one mesh level; sections more than "
         "max(5 %, 5 x scatter) off the line through their neighbours are mesh artefacts, listed below "
@@ -74,7 +84,7 @@ def threed_table(run: RunData) -> Table | None:
     for c in cases:
         f3 = c.metrics["fe3d"]
         for lc in LOAD_CASE_LABELS:
-            two = c.metrics["root_stress"][lc].get("max_tension_mpa_finest_level")
+            two = finest_2d(c, lc)
             e3 = f3["root_stress"].get(lc, {})
             mid = e3.get("mid_plane_max_tension_mpa")
             t.rows.append(
@@ -97,10 +107,13 @@ def threed_table(run: RunData) -> Table | None:
                     f"at this 3D level, left out of the 3D maximum ({num(e3.get('max_tension_mpa'))} MPa without it)"
                     + ("; the mid-plane value is read off the line through its neighbours." if e3.get("mid_plane_from_neighbours") else ".")
                 )
-    t.note(
-        "A 3D mid-plane above the plane-stress 2D value is expected for a face width that is not thin "
-        "(the free end faces are the only plane-stress-like part); see issue 5's 3D-vs-2D check."
-    )
+    if run.two_d:
+        t.note(
+            "A 3D mid-plane above the plane-stress 2D value is expected for a face width that is not thin "
+            "(the free end faces are the only plane-stress-like part); see issue 5's 3D-vs-2D check."
+        )
+    else:
+        t.note(f"2D and 3D / 2D columns: the 2D analysis was {NOT_RUN_2D}.")
     return t
 
 
@@ -133,7 +146,7 @@ def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
                 continue
             col = colors[c.name]
             ax.plot(z, s1, color=col, lw=1.5, marker="o", ms=3, label=f"{c.name} ({c.family})")
-            two = c.metrics["root_stress"][lc].get("max_tension_mpa_finest_level")
+            two = finest_2d(c, lc)
             if two is not None:
                 ax.axhline(two, color=col, ls="--", lw=1.0)
             bad = np.asarray(c.fillet_3d.get(f"{lc}_outlier", np.zeros(len(z))), dtype=str)
@@ -148,6 +161,7 @@ def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("central-tooth max principal root stress [MPa]")
     handles, labels = axes[-1].get_legend_handles_labels()
+    with_2d = any(finest_2d(c, lc) is not None for c in cases for lc in LOAD_CASES)
     style = [
         plt.Line2D([], [], color="0.3", lw=1.5, marker="o", ms=3),
         plt.Line2D([], [], color="0.3", ls="--", lw=1.0),
@@ -160,6 +174,8 @@ def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
         "3D maximum",
         "outlier section (left out)",
     ]
+    if not with_2d:  # no dashed 2D lines to explain
+        del style[1], words[1]
     ncol = (len(handles) + len(words) + 1) // 2  # two rows: the case names are long
     fig.legend(handles + style, labels + words, loc="lower center", ncol=ncol, frameon=False)
     fig.tight_layout(rect=(0, 0.13, 1, 1))
@@ -168,11 +184,16 @@ def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
         e = max_3d(c, "combined")
         if e.get("max_tension_mpa") is not None:
             tops.append(f"{c.name} {e['max_tension_mpa']:.1f} MPa at z = {e['max_tension_z_mm']:.2f} mm")
+    dashed = (
+        f"dashed: the 2D value of the same case ({_plane(run)}, finest mesh level)"
+        if with_2d
+        else f"no 2D value: the 2D analysis was {NOT_RUN_2D}"
+    )
     caption = (
         "Root stress along the fillet line across the face width (fillet_line_3d.csv): at each of the "
         "3D sections z, the largest maximum principal stress [MPa] on the central tooth's root (fillet, "
-        "root land and lower flank of both sides) for each load case; dashed: the 2D value of the same "
-        f"case ({_plane(run)}, finest mesh level); stars: the 3D maximum; crosses: sections more than "
+        "root land and lower flank of both sides) for each load case; "
+        f"{dashed}; stars: the 3D maximum; crosses: sections more than "
         "max(5 %, 5 x the line's scatter) off the line through their neighbours (single-section mesh "
         "artefacts of the one 3D level), left out of the maximum. Combined case maxima: "
         + "; ".join(tops)

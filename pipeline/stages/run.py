@@ -1,4 +1,4 @@
-"""The comparison run: every case through geometry, 2D FE (levels), ring, estimates.
+"""The comparison run: every case through geometry, 2D FE (levels), ring, estimates, 3D FE.
 
 One module owns the results folder layout (see :mod:`pipeline.results`); this one
 orchestrates the stages and turns their values into per-case outputs and one
@@ -54,15 +54,37 @@ def estimates(
 
 
 def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring: bool) -> dict:
-    """All stages for one case; writes its folder and returns its summary row."""
-    from pipeline.loading import tooth_torques
+    """All stages for one case; writes its folder and returns its summary row.
+
+    Geometry, engagement kinematics and the Lewis / ISO 6336-3 estimates always run;
+    the 2D segment (refinement levels) unless the run is 3D only, the whole ring when
+    ``with_ring`` and 2D runs, the 3D segment when ``cfg.fe3d.enabled``.
+
+    A 3D-only run (``fe3d.enabled = true``, ``fe3d.run_2d = false``) skips the 2D
+    segment and the ring (as with ``--no-ring``): no solution.vtu, mesh.msh,
+    root_stress.csv or ring_root_stress.csv is written, and metrics.json leaves the 2D
+    entries out (no ``physics``, ``levels``, ``root_stress``, ``stiffness`` or ``ring``
+    keys: absent, not null); nor does the summary row hold 2D columns (root stresses,
+    FE / Lewis, FE / ISO, stiffness, 2D mesh).  The estimates stay: they need only the
+    geometry and the central tooth's torque share.  ``metrics.json`` ``analyses`` and
+    the row's ``analyses`` say what ran: ``["2d"]``, ``["2d", "3d"]`` or ``["3d"]``
+    (``"2d"``, ``"2d+3d"``, ``"3d"`` in the row).
+
+    Raises
+    ------
+    pipeline.errors.PipelineError
+        A stage failed; in a 3D-only run also a failed 3D stage (the case then has no
+        FE result), whereas beside 2D a 3D failure is recorded as ``fe3d_error``.
+    """
     from pipeline.stages import fe_outputs
     from pipeline.stages.fe2d import analyse_segment
     from pipeline.stages.geometry import build_geometry
 
+    run_2d = not (cfg.fe3d.enabled and not cfg.fe3d.run_2d)
+    analyses = (["2d"] if run_2d else []) + (["3d"] if cfg.fe3d.enabled else [])
     t0 = time.perf_counter()
     st = StageTimes()
-    row: dict = {"case": case.name, "family": case.profile.family}
+    row: dict = {"case": case.name, "family": case.profile.family, "analyses": "+".join(analyses)}
     progress(case.name, "geometry")
     with st.stage("geometry.build"):
         g = build_geometry(case, cfg.generation)
@@ -89,75 +111,71 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
     write_engagement_outputs(eng, folder)
     kin = eng.kinematic_shares(fe_cfg.torque_nm) if fe_cfg.distribution == "kinematic" else None
     st.add("engagement.analysis", time.perf_counter() - t_eng)
-    iso_pt = g.numbers.get("iso_critical_point_mm")
-    t_seg = time.perf_counter()
-    res = analyse_segment(
-        g.flexspline,
-        fe_cfg,
-        iso_point_mm=iso_pt,
-        kinematic=kin,
-        progress=lambda s: progress(case.name, f"FE {s}"),
-    )
-    st.add_solver_timings("segment", _level_sum(res.levels), time.perf_counter() - t_seg)
-    fine = res.levels[-1]
-    with st.stage("outputs.segment"):
-        fe_outputs.write_solution_vtu(folder / "solution.vtu", fine.solution)
-        fe_outputs.write_mesh_msh(folder / "mesh.msh", fine.mesh)
-        fe_outputs.write_samples_csv(folder / "root_stress.csv", fine.samples)
-    centre = len(res.segment.tooth_angles) // 2
-    central = [ld for ld in res.loads if ld.tooth == centre]
-    phi_c = np.radians(fe_cfg.position_deg) - res.segment.tooth_angles[centre]
-    t_c = float(
-        tooth_torques(
-            np.array([phi_c]),
-            abs(fe_cfg.torque_nm),
-            g.flexspline.z,
-            fe_cfg.engaged_teeth,
-            fe_cfg.zone_offset_deg,
-        )[0]
-    )
-    est = estimates(
-        g.numbers, g.flexspline, fe_cfg, central[0].force_n_per_mm if central else 0.0, t_c, g.rack
-    )
-    stiff = {s["tooth"]: s for s in res.summary["stiffness"]}.get(centre, {})
-    k_tooth = stiff.get("stiffness_n_per_mm_um", float("nan"))
-    n_engaged = 2 * fe_cfg.engaged_teeth
-    r2_m = g.flexspline.pitch_radius / 1e3
-    # N/(mm um) = 1e9 N/m^2; times b [m] and R2^2 [m^2] gives N m/rad.
-    k_mesh = (
-        n_engaged * k_tooth * 1e9 * (fe_cfg.face_width_mm * 1e-3) * r2_m**2 if np.isfinite(k_tooth) else None
-    )
-    metrics = {
-        "case": case.name,
-        "physics": res.physics,
-        "levels": [
+    metrics: dict = {"case": case.name, "analyses": analyses}
+    res = None
+    if run_2d:
+        iso_pt = g.numbers.get("iso_critical_point_mm")
+        t_seg = time.perf_counter()
+        res = analyse_segment(
+            g.flexspline,
+            fe_cfg,
+            iso_point_mm=iso_pt,
+            kinematic=kin,
+            progress=lambda s: progress(case.name, f"FE {s}"),
+        )
+        st.add_solver_timings("segment", _level_sum(res.levels), time.perf_counter() - t_seg)
+        fine = res.levels[-1]
+        with st.stage("outputs.segment"):
+            fe_outputs.write_solution_vtu(folder / "solution.vtu", fine.solution)
+            fe_outputs.write_mesh_msh(folder / "mesh.msh", fine.mesh)
+            fe_outputs.write_samples_csv(folder / "root_stress.csv", fine.samples)
+        segment, loads = res.segment, res.loads
+    else:
+        from pipeline.geometry.segment import build_segment
+        from pipeline.stages.fe2d import segment_loads
+
+        progress(
+            case.name,
+            "3D only (fe3d.run_2d = false): 2D segment and whole ring not run (as with --no-ring)",
+        )
+        segment = build_segment(g.flexspline, fe_cfg.teeth, fe_cfg.rim_thickness_mm)  # loads only, no FE
+        loads = segment_loads(segment, fe_cfg, g.flexspline.z, kin)
+    est, centre = _central_estimates(g, fe_cfg, segment, loads)
+    if res is not None:
+        k_tooth, k_mesh = _stiffness_2d(res, centre, g.flexspline, fe_cfg)
+        n_engaged = 2 * fe_cfg.engaged_teeth
+        metrics.update(
             {
-                "size_factor": lv.refine,
-                "dofs": lv.dofs,
-                "quality": lv.quality,
-                "flags": list(lv.flags),
-                "timings_s": lv.timings,
+                "physics": res.physics,
+                "levels": [
+                    {
+                        "size_factor": lv.refine,
+                        "dofs": lv.dofs,
+                        "quality": lv.quality,
+                        "flags": list(lv.flags),
+                        "timings_s": lv.timings,
+                    }
+                    for lv in res.levels
+                ],
+                "root_stress": {c: res.summary[c] for c in CASES},
+                "stiffness": {
+                    "teeth": res.summary["stiffness"],
+                    "central_tooth_n_per_mm_um": k_tooth,
+                    "mesh_torsional_n_m_per_rad": k_mesh,
+                    "definition": "k = (F_n/b) / delta, delta = displacement of the load point along the force "
+                    "line relative to the neutral-line point under the tooth, tooth load only; K = N_engaged k b "
+                    f"R2^2 with N_engaged = {n_engaged:g} (both zones) taking every engaged tooth as stiff as the "
+                    "central one; leaves out the cup, wave-generator bearing and circular spline compliance and "
+                    "the load-dependent contact pattern.",
+                },
             }
-            for lv in res.levels
-        ],
-        "root_stress": {c: res.summary[c] for c in CASES},
-        "stiffness": {
-            "teeth": res.summary["stiffness"],
-            "central_tooth_n_per_mm_um": k_tooth,
-            "mesh_torsional_n_m_per_rad": k_mesh,
-            "definition": "k = (F_n/b) / delta, delta = displacement of the load point along the force line "
-            "relative to the neutral-line point under the tooth, tooth load only; K = N_engaged k b R2^2 with "
-            f"N_engaged = {n_engaged:g} (both zones) taking every engaged tooth as stiff as the central one; "
-            "leaves out the cup, wave-generator bearing and circular spline compliance and the load-dependent "
-            "contact pattern.",
-        },
-        "estimates": est,
-        "engagement": eng.summary(),
-        "load_distribution": fe_cfg.distribution,
-    }
-    row.update(_row(res, est, k_tooth, k_mesh))
+        )
+        row.update(_row(res, est, k_tooth, k_mesh))
+    else:
+        row.update(_estimate_columns(est))
+    metrics.update({"estimates": est, "engagement": eng.summary(), "load_distribution": fe_cfg.distribution})
     row.update({f"engagement_{k}": v for k, v in eng.summary().items() if isinstance(v, int | float | bool)})
-    if with_ring:
+    if with_ring and run_2d:
         from pipeline.stages.ring import analyse_ring
 
         progress(case.name, "whole ring")
@@ -180,7 +198,7 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
         on = ring.samples["tooth"] == 0
         for c in CASES:
             row[f"ring_tooth0_{c}_max_tension_mpa"] = float(ring.samples[f"{c}_s1"][on].max())
-    if cfg.fe3d.enabled:  # the 2D analysis above always runs beside it
+    if cfg.fe3d.enabled:
         from pipeline.fe3d.outputs import metrics_3d, summary_row_3d, write_outputs_3d
         from pipeline.fe3d.stage import analyse_segment_3d
 
@@ -188,8 +206,10 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
         t_3d = time.perf_counter()
         try:
             r3 = analyse_segment_3d(g.flexspline, fe_cfg, cfg.fe3d, progress=lambda s: progress(case.name, s))
-        except PipelineError as exc:  # the 2D results stand; the 3D failure is recorded
-            st.add("fe3d.other", time.perf_counter() - t_3d)
+        except PipelineError as exc:
+            if not run_2d:  # nothing else to show: the case failed
+                raise type(exc)(f"3D stage failed in a 3D-only run (fe3d.run_2d = false): {exc}") from exc
+            st.add("fe3d.other", time.perf_counter() - t_3d)  # the 2D results stand
             progress(case.name, f"FE 3D FAILED: {exc}")
             metrics["fe3d_error"] = str(exc)
             row["fe3d_error"] = str(exc)
@@ -207,6 +227,45 @@ def run_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring
     row["wall_time_assembly_solve_s"] = solver_seconds(st.seconds)
     export.write_json(folder / "metrics.json", metrics)
     return row
+
+
+def _central_estimates(g, fe_cfg, segment, loads) -> tuple[dict, int]:
+    """Lewis / ISO estimates for the segment's central tooth, and that tooth's index.
+
+    Needs only the geometry, the segment's tooth angles and its contact loads
+    (:func:`pipeline.stages.fe2d.segment_loads`), no FE solution.
+    """
+    from pipeline.loading import tooth_torques
+
+    centre = len(segment.tooth_angles) // 2
+    central = [ld for ld in loads if ld.tooth == centre]
+    phi_c = np.radians(fe_cfg.position_deg) - segment.tooth_angles[centre]
+    t_c = float(
+        tooth_torques(
+            np.array([phi_c]),
+            abs(fe_cfg.torque_nm),
+            g.flexspline.z,
+            fe_cfg.engaged_teeth,
+            fe_cfg.zone_offset_deg,
+        )[0]
+    )
+    est = estimates(
+        g.numbers, g.flexspline, fe_cfg, central[0].force_n_per_mm if central else 0.0, t_c, g.rack
+    )
+    return est, centre
+
+
+def _stiffness_2d(res, centre: int, outline, fe_cfg) -> tuple[float, float | None]:
+    """Central-tooth stiffness [N/(mm um)] and the mesh torsional stiffness [N m/rad] (2D)."""
+    stiff = {s["tooth"]: s for s in res.summary["stiffness"]}.get(centre, {})
+    k_tooth = stiff.get("stiffness_n_per_mm_um", float("nan"))
+    n_engaged = 2 * fe_cfg.engaged_teeth
+    r2_m = outline.pitch_radius / 1e3
+    # N/(mm um) = 1e9 N/m^2; times b [m] and R2^2 [m^2] gives N m/rad.
+    k_mesh = (
+        n_engaged * k_tooth * 1e9 * (fe_cfg.face_width_mm * 1e-3) * r2_m**2 if np.isfinite(k_tooth) else None
+    )
+    return k_tooth, k_mesh
 
 
 def _level_sum(levels) -> dict[str, float]:
@@ -230,7 +289,7 @@ def _row(res, est, k_tooth, k_mesh) -> dict:
         row[f"{c}_max_tension_radius_mm"] = e["max_tension_at"]["radius_mm"]
         row[f"{c}_max_tension_normal_angle_deg"] = e["max_tension_at"]["normal_angle_deg"]
         row[f"{c}_max_compression_mpa"] = e["max_compression_mpa"]
-    row.update({k: v for k, v in est.items() if not isinstance(v, list)})
+    row.update(_estimate_columns(est))
     fe_tooth = res.summary["tooth_load"]["max_tension_mpa"]
     row["fe_over_lewis"] = fe_tooth / est["lewis_stress_mpa"] if fe_tooth is not None else None
     row["fe_over_iso"] = fe_tooth / est["iso_sigma_F0_mpa"] if fe_tooth is not None else None
@@ -242,6 +301,11 @@ def _row(res, est, k_tooth, k_mesh) -> dict:
     for k, v in fine.timings.items():
         row[f"finest_{k}"] = v
     return row
+
+
+def _estimate_columns(est: dict) -> dict:
+    """The Lewis / ISO estimates' scalar entries, as summary-row columns."""
+    return {k: v for k, v in est.items() if not isinstance(v, list)}
 
 
 def _case_row(case: CaseConfig, cfg: RunConfig, folder: Path, progress, with_ring: bool) -> dict:

@@ -73,6 +73,7 @@ CASE = '[[cases]]\nname = "a"\n[cases.profile]\nfamily = "ctc"\n'
         ('extends = "missing.toml"\n' + CASE, "missing.toml: config file not found"),
         ("this is = not toml [", "not valid TOML"),
         ("[generation]\nmax_undercut_fraction = 2\n" + CASE, "generation.max_undercut_fraction = 2"),
+        ("[fe3d]\nrun_2d = false\n" + CASE, "fe3d.run_2d = false (3D only) needs fe3d.enabled = true"),
     ],
 )
 def test_bad_config_gives_one_line_error(tmp_path, text, expected):
@@ -81,6 +82,17 @@ def test_bad_config_gives_one_line_error(tmp_path, text, expected):
     msg = str(info.value)
     assert expected in msg
     assert "\n" not in msg
+
+
+def test_3d_only_needs_the_3d_analysis_enabled(tmp_path):
+    """run_2d = false alone would run nothing: refused, naming both keys; with enabled it loads."""
+    with pytest.raises(ConfigError) as info:
+        load_config(_write(tmp_path, "[fe3d]\nenabled = false\nrun_2d = false\n" + CASE))
+    msg = str(info.value)
+    assert "fe3d.run_2d" in msg and "fe3d.enabled" in msg and "\n" not in msg
+    cfg = load_config(_write(tmp_path, "[fe3d]\nenabled = true\nrun_2d = false\n" + CASE))
+    assert cfg.fe3d.enabled and not cfg.fe3d.run_2d
+    assert load_config(_write(tmp_path, CASE)).fe3d.run_2d  # default: 2D runs
 
 
 def test_missing_file(tmp_path):
