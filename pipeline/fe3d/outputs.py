@@ -141,6 +141,7 @@ def metrics_3d(res) -> dict:
         "dofs": res.solution.dofs,
         "quality": res.quality,
         "mesh": res.extra.get("mesh", {}),
+        **({"surface": res.extra["surface"]} if "surface" in res.extra else {}),
         "solver": {
             "name": rep.solver,
             "iterations": rep.iterations,
@@ -158,7 +159,8 @@ def metrics_3d(res) -> dict:
 
 
 def summary_row_3d(res, res_2d=None) -> dict:
-    """Summary-row columns of the 3D analysis (``fe3d_`` prefix); 3D / 2D ratios if 2D ran."""
+    """Summary-row columns of the 3D analysis (``fe3d_`` prefix); 3D / 2D ratios if 2D ran on the
+    same tooth (not for a user surface of another tooth than the configured one)."""
     row = {
         "fe3d_dofs": res.solution.dofs,
         "fe3d_solver": res.solution.report.solver,
@@ -170,7 +172,7 @@ def summary_row_3d(res, res_2d=None) -> dict:
         row[f"fe3d_{case}_mid_plane_max_tension_mpa"] = s["mid_plane_max_tension_mpa"]
         row[f"fe3d_{case}_max_tension_mpa"] = s["max_tension_mpa"]
         row[f"fe3d_{case}_max_tension_z_mm"] = s["max_tension_z_mm"]
-        if res_2d is not None:
+        if res_2d is not None and res.extra.get("surface", {}).get("is_configured_segment", True):
             two = res_2d.summary[case].get("max_tension_mpa_finest_level")
             row[f"fe3d_over_2d_{case}"] = s["max_tension_mpa"] / two if two else None
     return row

@@ -9,9 +9,13 @@ the 3D options of ``[fe3d]`` (:class:`pipeline.fe3d.config.FE3DConfig`).  One me
 Mesh sources: ``gmsh`` (the outline extruded, curved P2); ``pytetwild`` (the generated
 segment's surface written as STL, read back and tetrahedralised by fTetWild, tagged
 against the outline, its lateral nodes snapped onto the outline: curved P2); or a user
-surface (``surface_path``, same pytetwild path without the snapping, so the user's
-geometry is analysed as given: straight-sided P2; it must be the configured segment,
-since the loads are placed on the generated outline).
+surface (``surface_path``): its segment is reconstructed from its own mid-plane section
+(:func:`pipeline.mesh.surface_outline.segment_from_surface`: bore, cuts, teeth, the
+central tooth's half outline, with the configured Z and module as the nominal gear
+data), the surface is rotated and shifted into the segment frame and tetrahedralised,
+and the reconstructed segment replaces the configured one everywhere: tagging, snapping
+(onto the surface's own section outline, so the analysed shape stays the user's),
+loads, size rules and root sampling.  Its face width and tooth count are the surface's.
 """
 
 from __future__ import annotations
@@ -30,19 +34,27 @@ from pipeline.fe3d.model import Solution3D, solve_cases_3d
 from pipeline.fe3d.root import sample_root_3d, summarise
 from pipeline.geometry.outline import ToothOutline
 from pipeline.geometry.segment import SegmentGeometry, build_segment
+from pipeline.mesh.surface import SurfaceError
 from pipeline.stages.fe2d import segment_loads
 
 logger = logging.getLogger(__name__)
 
 PHYSICS_3D = (
-    "3D, linear elastic, small strain, P{order} tetrahedra ({mesher}{curved}); segment of {k} teeth extruded over "
-    "the face width b = {b:g} mm (z = -b/2 .. b/2). Wave generator: the 2D prescribed cosine bore (w0 = {w0:g} mm, "
-    "Kirchhoff section kinematics) imposed in x, y on the bore and the cut faces at every z{coning}; bore axially "
+    "3D, linear elastic, small strain, P{order} tetrahedra ({mesher}{curved}); {source}. Wave generator: the "
+    "2D prescribed cosine bore (w0 = {w0:g} mm, Kirchhoff section kinematics) imposed in x, y on the bore and the cut faces at every z{coning}; bore axially "
     "free. End faces: {ends}. Tooth load: the 2D contact forces (torque {T:g} N m, sine share over {ne:g} teeth) as "
     "line loads along z on the drive flanks, {dist} across the face width, elliptical over a {pw:.3g} mm patch "
     "across the profile; the constrained boundary held fixed under the tooth load (rigid generator). "
     "E = {E:g} MPa, nu = {nu:g}."
 )
+EXTRUDED_SOURCE = "segment of {k} teeth extruded over the face width b = {b:g} mm (z = -b/2 .. b/2)"
+SURFACE_SOURCE = (
+    "the user's surface {name} (its mid-plane section: {k} teeth, bore {bore:.5g} mm, root {root:.5g} mm, "
+    "tip {tip:.5g} mm; rotated {rot:+.4g} deg about z and shifted {dz:+.4g} mm in z into the segment frame), "
+    "tetrahedralised by fTetWild, its lateral nodes snapped onto that section's outline; b = {b:g} mm "
+    "(z = -b/2 .. b/2), the surface's own"
+)
+FACE_WIDTH_RTOL = 0.01
 
 
 @dataclass(frozen=True)
@@ -86,11 +98,78 @@ def mesh_sizes(outline: ToothOutline, cfg_fe: FEConfig, cfg_3d: FE3DConfig, load
     )
 
 
-def build_mesh_3d(geom: SegmentGeometry, b: float, sizes, cfg_3d: FE3DConfig, workdir: Path | None = None):
+def compare_to_configured(seg, outline: ToothOutline, cfg_fe: FEConfig) -> tuple[float, bool]:
+    """How far a user surface's tooth is from the configured one.
+
+    The 2D analysis of a run always uses the configured (generated) tooth, so 2D and 3D
+    describe the same part only if the surface's reconstructed half outline lies within
+    the surface tolerance (``seg.tol_mm``) of the configured one and its rim thickness
+    is the configured rim's.
+
+    Returns
+    -------
+    distance_um : float
+        Largest distance between the two half outlines (point to segment, both ways) [um].
+    same : bool
+        True when both the outline and the rim agree within the tolerance.
+    """
+    from pipeline.mesh.surface_outline import polyline_distance_mm
+
+    off = polyline_distance_mm(seg.outline.points, outline.points, 0.01 * outline.module)
+    rim = 0.01 * outline.module * outline.z if cfg_fe.rim_thickness_mm is None else float(cfg_fe.rim_thickness_mm)
+    same = off <= seg.tol_mm and abs(seg.geometry.rim_thickness - rim) <= seg.tol_mm
+    return 1e3 * off, bool(same)
+
+
+def load_surface_segment(path: str | Path, outline: ToothOutline, cfg_fe: FEConfig):
+    """A user's surface, its reconstructed segment and its points in the segment frame.
+
+    Parameters
+    ----------
+    path : str or Path
+        Closed STL/OBJ/PLY surface (mm, gear axis = z).
+    outline : ToothOutline
+        The configured tooth: only its Z and module (the nominal gear data) are used.
+    cfg_fe : FEConfig
+        ``[fe]``: ``face_width_mm`` must be the surface's z extent within 1 %.
+
+    Returns
+    -------
+    seg : SurfaceSegment
+    points : ndarray, shape (n, 3) [mm]
+        The surface's vertices rotated and shifted into the segment frame.
+    triangles : ndarray of int, shape (m, 3)
+    """
+    from pipeline.mesh import surface
+    from pipeline.mesh.surface_outline import segment_from_surface
+
+    v, f = surface.read_surface(path)
+    seg = segment_from_surface(v, f, outline.z, outline.module, rim_hint=cfg_fe.rim_thickness_mm)
+    b_cfg, b_srf = cfg_fe.face_width_mm, seg.face_width_mm
+    if abs(b_cfg - b_srf) > FACE_WIDTH_RTOL * b_srf:
+        raise SurfaceError(
+            f"fe.face_width_mm = {b_cfg:g} mm differs from the surface's face width (its z extent) "
+            f"{b_srf:.6g} mm by more than {100 * FACE_WIDTH_RTOL:g} %: set it to the surface's, or check "
+            "the surface's units (mm)"
+        )
+    return seg, seg.place(v), f
+
+
+def build_mesh_3d(
+    geom: SegmentGeometry,
+    b: float,
+    sizes,
+    cfg_3d: FE3DConfig,
+    workdir: Path | None = None,
+    surface_mesh: tuple[np.ndarray, np.ndarray] | None = None,
+):
     """The meshio tetrahedral mesh of the segment by the configured path; (mesh, info).
 
     Before any 3D meshing the size rule's tetrahedron count is estimated and the
     memory of the cheapest solve (AMG-CG) of such a mesh checked against the budget.
+    With ``cfg_3d.surface_path``, ``surface_mesh`` is that surface's (points [mm],
+    triangles) already in the segment frame and ``geom`` its reconstructed segment
+    (:func:`load_surface_segment`).
     """
     from pipeline.fe3d.memory import check_memory, estimate_gb
 
@@ -122,16 +201,19 @@ def build_mesh_3d(geom: SegmentGeometry, b: float, sizes, cfg_3d: FE3DConfig, wo
             surf = mesh_segment_surface(geom, b, sizes, splits=cfg_3d.tetwild_stl_refine)
             surface.write_surface(stl, surf)
             v, f = surface.read_surface(stl)
+    elif surface_mesh is None:
+        raise SurfaceError(
+            "fe3d.surface_path is set: build_mesh_3d needs the surface placed in the segment frame "
+            "(surface_mesh, from load_surface_segment) and its reconstructed segment as geom"
+        )
     else:
-        v, f = surface.read_surface(cfg_3d.surface_path)
+        v, f = surface_mesh
     # fTetWild's edge length ~ 1.2 x gmsh's size for the same element count (measured)
     bg = (pts, surface.prisms_to_tets(prisms), h)
     tv, tt = surface.tetrahedralize(v, f, float(size.rim), epsilon=cfg_3d.tetwild_epsilon, background=bg)
-    # snap the generated segment's lateral nodes onto its exact outline; a user's
-    # surface is analysed as given
-    mesh, info = surface.tetra_mesh(
-        tv, tt, geom, order=cfg_3d.element_order, snap=cfg_3d.surface_path is None
-    )
+    # lateral nodes snapped onto the outline: the generated one, or the user's surface's
+    # own mid-plane section (so the analysed shape stays the user's)
+    mesh, info = surface.tetra_mesh(tv, tt, geom, order=cfg_3d.element_order, snap=True)
     return mesh, {
         "mesher": "pytetwild",
         "sizes": size.info,
@@ -167,12 +249,34 @@ def analyse_segment_3d(
     say = progress or (lambda s: None)
     t0 = time.perf_counter()
     teeth = cfg_3d.teeth or cfg_fe.teeth
+    extra: dict = {}
+    surface_mesh = None
+    if cfg_3d.surface_path is not None:
+        say("reading the surface and reconstructing its segment")
+        seg, v, f = load_surface_segment(cfg_3d.surface_path, outline, cfg_fe)
+        surface_mesh = (v, f)
+        geom = seg.geometry
+        # the surface's face width (within 1 % of fe.face_width_mm) for the loads per mm
+        cfg_fe = cfg_fe.model_copy(update={"face_width_mm": seg.face_width_mm})
+        off, same = compare_to_configured(seg, outline, cfg_fe)
+        extra["surface"] = {
+            "path": str(cfg_3d.surface_path),
+            "configured_teeth": teeth,
+            **seg.summary(),
+            "vs_configured_tooth_um": off,
+            "is_configured_segment": same,
+        }
+        if seg.teeth != teeth:
+            logger.info("surface segment has %d teeth (configured %d): using the surface's", seg.teeth, teeth)
+        teeth = seg.teeth
+    else:
+        geom = build_segment(outline, teeth, cfg_fe.rim_thickness_mm)
     b = cfg_fe.face_width_mm
-    geom = build_segment(outline, teeth, cfg_fe.rim_thickness_mm)
+    outline = geom.outline  # the reconstructed tooth for a user surface
     loads = segment_loads(geom, cfg_fe, outline.z)
     sizes = mesh_sizes(outline, cfg_fe, cfg_3d, loads)
     say(f"3D mesh ({cfg_3d.mesher})")
-    mio, mesh_info = build_mesh_3d(geom, b, sizes, cfg_3d)
+    mio, mesh_info = build_mesh_3d(geom, b, sizes, cfg_3d, surface_mesh=surface_mesh)
     t1 = time.perf_counter()
     mesh, quality = to_skfem_3d(mio)
     flank_groups = [g for g in mesh.boundaries if g.endswith(("_drive", "_coast"))]
@@ -213,14 +317,25 @@ def analyse_segment_3d(
         if cfg_3d.coning_cup_length_mm
         else ", no coning"
     )
+    if "surface" in extra:
+        sf = extra["surface"]
+        source = SURFACE_SOURCE.format(
+            name=Path(sf["path"]).name,
+            k=sf["teeth"],
+            bore=sf["bore_radius_mm"],
+            root=sf["root_radius_mm"],
+            tip=sf["tip_radius_mm"],
+            rot=sf["rotation_deg"],
+            dz=sf["z_shift_mm"],
+            b=b,
+        )
+    else:
+        source = EXTRUDED_SOURCE.format(k=teeth, b=b)
     physics = PHYSICS_3D.format(
         order=cfg_3d.element_order,
         mesher=mesh_info["mesher"],
-        curved=", curved"
-        if cfg_3d.element_order == 2 and (mesh_info["mesher"] == "gmsh" or cfg_3d.surface_path is None)
-        else ", straight-sided",
-        k=teeth,
-        b=b,
+        curved=", curved" if cfg_3d.element_order == 2 else ", straight-sided",
+        source=source,
         w0=w0,
         coning=coning,
         ends="free" if cfg_3d.end_faces == "free" else "u_z = 0 (plane-strain-like)",
@@ -232,5 +347,5 @@ def analyse_segment_3d(
         nu=cfg_fe.poisson_ratio,
     )
     return FE3DResult(
-        geom, loads, sol, samples, summary, physics, mio, quality, timings, b, {"mesh": mesh_info}
+        geom, loads, sol, samples, summary, physics, mio, quality, timings, b, {"mesh": mesh_info, **extra}
     )

@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 
 import numpy as np
 
@@ -43,7 +44,13 @@ def errors_3d(run: RunData) -> list[str]:
 
 
 def finest_2d(case: CaseData, lc: str) -> float | None:
-    """The 2D finest-level central-tooth root maximum, MPa; None without 2D results."""
+    """The 2D finest-level central-tooth root maximum to set beside the 3D one, MPa.
+
+    None without 2D results, and when the 3D model is a user's surface whose tooth is
+    not the configured one (2D ran on the configured tooth: another part).
+    """
+    if not case.metrics.get("fe3d", {}).get("surface", {}).get("is_configured_segment", True):
+        return None
     return case.metrics.get("root_stress", {}).get(lc, {}).get("max_tension_mpa_finest_level")
 
 
@@ -83,6 +90,14 @@ def threed_table(run: RunData) -> Table | None:
     )
     for c in cases:
         f3 = c.metrics["fe3d"]
+        other = not f3.get("surface", {}).get("is_configured_segment", True)
+        if other:
+            sf = f3["surface"]
+            t.note(
+                f"{c.name}: the 3D model is the user's surface {Path(sf['path']).name}, whose tooth is not the "
+                f"configured one (half outlines {sf['vs_configured_tooth_um']:.3g} µm apart, tolerance "
+                f"{sf['tol_um']:.3g} µm, or another rim): the 2D columns (configured tooth) are left out."
+            )
         for lc in LOAD_CASE_LABELS:
             two = finest_2d(c, lc)
             e3 = f3["root_stress"].get(lc, {})

@@ -39,3 +39,60 @@ def test_tetwild_root_stress_matches_gmsh():
         b = tw.summary[case]["mid_plane_max_tension_mpa"]
         print(f"{case}: gmsh {a:.4g} tetwild {b:.4g} ({b / a - 1:+.2%})")
         assert b == pytest.approx(a, rel=0.03), case
+
+
+@pytest.mark.slow
+def test_user_surface_of_another_tooth_matches_gmsh_on_that_tooth(tmp_path):
+    """A user's S-tooth segment STL, analysed while the configured tooth is the involute.
+
+    The surface is the gmsh path's own S-tooth segment surface (the generated path's
+    sizes, one split), rotated 2 deg about z and moved 3 mm along z, so that only the
+    reconstruction from the surface (pipeline.mesh.surface_outline) can put the teeth,
+    loads and root samples in the right place; the configured involute outline and
+    ``fe3d.teeth = 3`` are wrong on purpose.  Bar: 3 % on the central tooth's mid-plane
+    root stress against gmsh on the S-tooth outline itself.  The tool has a 0.05 mm tip
+    edge radius (a 0.06 mm root fillet): with the sharp tool corner's 12 um micro-fillet
+    the fTetWild path folds P2 elements when snapping, on the generated outline as on
+    the reconstructed one (its envelope, 2.3 um here, is a fifth of that radius).
+    """
+    import meshio
+
+    from pipeline.fe3d.stage import mesh_sizes
+    from pipeline.geometry.segment import build_segment
+    from pipeline.geometry.stooth import build_stooth_rack
+    from pipeline.mesh.segment3d import mesh_segment_surface
+    from pipeline.mesh.surface import write_surface
+    from pipeline.mesh.surface_outline import place_points
+    from pipeline.stages.fe2d import segment_loads
+
+    stooth = generate_tooth(build_stooth_rack(0.5, tip_edge_radius_mm=0.05), 100)
+    involute = generate_tooth(build_involute_rack(0.5), 100)
+    fe = FEConfig(teeth=1, face_width_mm=0.5, torque_nm=2.0, engaged_teeth=10)
+    base = FE3DConfig(size_factor=1.0, z_stations=5)
+    geom = build_segment(stooth, 1, fe.rim_thickness_mm)
+    sizes = mesh_sizes(stooth, fe, base, segment_loads(geom, fe, stooth.z))
+    surf = mesh_segment_surface(geom, fe.face_width_mm, sizes, splits=base.tetwild_stl_refine)
+    stl = tmp_path / "stooth_segment.stl"
+    write_surface(stl, meshio.Mesh(place_points(surf.points, 2.0, 3.0), [("triangle", surf.cells[0].data)]))
+    gm = analyse_segment_3d(stooth, fe, base)
+    tw = analyse_segment_3d(
+        involute,
+        fe,
+        base.model_copy(
+            update={"mesher": "pytetwild", "surface_path": str(stl), "tetwild_epsilon": 1e-3, "teeth": 3}
+        ),
+    )
+    info = tw.extra["surface"]
+    assert info["teeth"] == 1 and info["configured_teeth"] == 3
+    assert not info["is_configured_segment"]  # S-tooth surface, involute configured: no 3D / 2D ratio
+    assert info["rotation_deg"] == pytest.approx(-2.0, abs=1e-4)
+    assert info["z_shift_mm"] == pytest.approx(-3.0, abs=1e-9)
+    assert tw.extra["mesh"]["tagging"] == "outline" and tw.extra["mesh"]["snap_kept"] == 0
+    assert tw.segment.outline.family == "surface"
+    print(f"surface: {info}")
+    print(f"timings: gmsh {gm.timings['total_s']:.1f} s, surface {tw.timings['total_s']:.1f} s")
+    for case in CASES:
+        a = gm.summary[case]["mid_plane_max_tension_mpa"]
+        b = tw.summary[case]["mid_plane_max_tension_mpa"]
+        print(f"{case}: gmsh {a:.4g} surface {b:.4g} ({b / a - 1:+.2%})")
+        assert b == pytest.approx(a, rel=0.03), case
