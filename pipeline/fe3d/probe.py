@@ -14,8 +14,14 @@ import numpy as np
 from scipy.spatial import cKDTree
 from skfem import MeshTet1, MeshTet2
 
+from pipeline.errors import PipelineError
+
 _CANDIDATES = 8
 _NEWTON_STEPS = 10
+
+
+class SamplingError(PipelineError):
+    """A probe point is not on (near) the boundaries it should be sampled on."""
 
 
 @dataclass(frozen=True)
@@ -93,7 +99,7 @@ def sample_surface(
     points : ndarray, shape (k, 3)
         Query points on or near those boundaries [mm].
     max_distance_mm : float, optional
-        Raise ``ValueError`` if a point is farther than this from the boundaries.
+        Raise :class:`SamplingError` if a point is farther than this from the boundaries.
     """
     facets = np.unique(np.concatenate([np.asarray(mesh.boundaries[n]) for n in names]))
     fn = facet_nodes(mesh, facets)  # (nf, nn)
@@ -132,7 +138,7 @@ def sample_surface(
     rows = np.arange(len(pts))
     dist = d[rows, best]
     if max_distance_mm is not None and np.any(dist > max_distance_mm):
-        raise ValueError(
+        raise SamplingError(
             f"{int(np.sum(dist > max_distance_mm))} points farther than {max_distance_mm:g} mm from "
             f"{names} (max {dist.max():.3g} mm)"
         )
