@@ -94,14 +94,22 @@ def tet_quality(points: np.ndarray, tets: np.ndarray) -> dict:
         "max_dihedral_deg": float(dih.max()),
     }
     if tets.shape[1] == 10:
-        xi = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)
-        a, b = 0.5854101966249685, 0.1381966011250105
-        xi = np.hstack([xi, np.array([[b, a, b, b], [b, b, a, b], [b, b, b, a]])])
-        _, dN = shape_functions(2, xi)
-        J = np.einsum("eak,qal->eqkl", points[tets], dN, optimize=True)
-        det = np.linalg.det(J)
-        out["min_jacobian_ratio"] = float((det.min(axis=1) / det.max(axis=1)).min())
+        out["min_jacobian_ratio"] = float(jacobian_ratios(points, tets).min())
     return out
+
+
+def jacobian_ratios(points: np.ndarray, tets10: np.ndarray) -> np.ndarray:
+    """min / max of det J over the 4 vertices and 4 Gauss points of each 10-node tet.
+
+    1 for a straight-sided element, <= 0 for a folded one (meshio/VTK node order).
+    """
+    xi = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)
+    a, b = 0.5854101966249685, 0.1381966011250105
+    xi = np.hstack([xi, np.array([[b, a, b, b], [b, b, a, b], [b, b, b, a]])])
+    _, dN = shape_functions(2, xi)
+    J = np.einsum("eak,qal->eqkl", points[tets10], dN, optimize=True)
+    det = np.linalg.det(J)
+    return det.min(axis=1) / det.max(axis=1)
 
 
 def _facet_keys(tri: np.ndarray, n: int) -> np.ndarray:

@@ -416,6 +416,53 @@ def curve_side_edges(
     }
 
 
+#: Largest distance of a lateral face's centroid from the outline it is tagged with, as a
+#: fraction of the module.  Its job is to refuse a surface that is not the segment (other
+#: teeth are 100 um and more away at m 0.5); fTetWild's faces across the sharp S-tooth
+#: tool corner's 12 um micro-fillet sat up to 10.4 um (2.1 % of m 0.5) from the outline.
+TAG_TOL_COEF = 0.04
+
+#: Curved tets whose det J ratio (min / max over vertices and Gauss points) falls below
+#: this get their mid-edge nodes put back on the straight edges (see straighten_folded).
+MIN_CURVED_JACOBIAN_RATIO = 0.2
+
+
+def straighten_folded(
+    points: np.ndarray, straight: np.ndarray, tets10: np.ndarray, limit: float = MIN_CURVED_JACOBIAN_RATIO
+) -> tuple[np.ndarray, int]:
+    """Undo the curving of mid-edge nodes where it folds or badly distorts an element.
+
+    Moving the mid-edge nodes of the lateral faces onto the outline
+    (:func:`curve_side_edges`) can fold a flat tetrahedron whose edge is long against
+    the outline's curvature radius: a sharp-cornered tool's 12 um micro-fillet in
+    fTetWild's envelope gave det J ratios down to -3.7.  Such tetrahedra get their
+    mid-edge nodes back at the edge midpoints (``straight``: straight P2 there, the
+    vertices stay snapped), repeated until every element is above ``limit``.
+
+    Returns
+    -------
+    points : ndarray, shape (n, 3)
+    straightened : int
+        Number of tetrahedra whose mid-edge nodes were put back.
+    """
+    from pipeline.fe3d.mesh_io import jacobian_ratios
+
+    out = points.copy()
+    moved = np.any(out != straight, axis=1)
+    touched = np.flatnonzero(np.any(moved[tets10[:, 4:]], axis=1))
+    done = np.zeros(len(tets10), dtype=bool)
+    for _ in range(10):
+        if touched.size == 0:
+            break
+        bad = touched[jacobian_ratios(out, tets10[touched]) < limit]
+        if bad.size == 0:
+            break
+        done[bad] = True
+        mids = np.unique(tets10[bad, 4:])
+        out[mids] = straight[mids]
+    return out, int(done.sum())
+
+
 def tetra_mesh(
     points: np.ndarray,
     tets: np.ndarray,
@@ -435,7 +482,7 @@ def tetra_mesh(
     order : {1, 2}
         Linear or straight-sided second-order cells.
     tol_mm : float, optional
-        Tagging tolerance [mm] (default 2 % of the module).
+        Tagging tolerance [mm] (default :data:`TAG_TOL_COEF` x the module).
     snap : bool
         With an outline: vertices of the lateral faces moved onto it
         (:func:`snap_to_outline`) and, for P2, their mid-edge nodes too
@@ -455,7 +502,7 @@ def tetra_mesh(
     pts, tets = points[used], _positive(points[used], renum[tets])
     faces, _ = boundary_faces(tets)
     if geom is not None:
-        tol = 0.02 * geom.outline.module if tol_mm is None else tol_mm
+        tol = TAG_TOL_COEF * geom.outline.module if tol_mm is None else tol_mm
         groups, how = tag_by_outline(pts, faces, geom, tol), "outline"
     else:
         groups, how = tag_by_rules(pts, faces), "rules"
@@ -470,7 +517,9 @@ def tetra_mesh(
         pts, cells, tri = add_midside_nodes(pts, tets, faces)
         types = ("tetra10", "triangle6")
         if snap and geom is not None:
+            straight = pts
             pts, curved = curve_side_edges(pts, tri[side], geom)
+            pts, curved["straightened_tets"] = straighten_folded(pts, straight, cells)
             snapped |= curved
     else:
         cells, tri, types = tets, faces, ("tetra", "triangle")

@@ -106,3 +106,27 @@ def test_rule_tagging_agrees_with_the_outline_on_the_simple_faces(tetwild):
         assert len(a ^ b) <= 0.02 * len(a) + 2, name
     fillet = set(by_outline["root_fillet_drive"])
     assert len(fillet & set(by_rules["root_fillet_drive"])) > 0.8 * len(fillet)
+
+
+def test_folded_curved_tets_are_straightened_and_sound_ones_kept():
+    from pipeline.fe3d.mesh_io import jacobian_ratios
+
+    # two straight 10-node tets sharing the face 1-2-3 (meshio order: edges 01 12 02 03 13 23)
+    corners = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]], float)
+    tets = np.array([[0, 1, 2, 3], [4, 2, 1, 3]])
+    pts, t10, _ = surface.add_midside_nodes(corners, surface._positive(corners, tets), np.zeros((0, 3), int))
+    assert np.allclose(jacobian_ratios(pts, t10), 1.0)
+    curved = pts.copy()
+    m01 = t10[0, 4]  # mid-node of edge 0-1 (only in the first tet)
+    curved[m01] += [0.0, 0.04, 0.0]  # a gentle bow: stays valid
+    m23 = t10[0, 9]  # edge 2-3, shared
+    curved[m23] += [-0.45, -0.45, 0.0]  # far past the opposite edge: folds
+    r = jacobian_ratios(curved, t10)
+    assert r.min() < 0
+    out, n = surface.straighten_folded(curved, pts, t10)
+    assert n >= 1 and np.allclose(out[m23], pts[m23])  # the folding node is back on its edge
+    assert jacobian_ratios(out, t10).min() >= surface.MIN_CURVED_JACOBIAN_RATIO
+    sound = curved.copy()
+    sound[m23] = pts[m23]
+    out2, n2 = surface.straighten_folded(sound, pts, t10)  # nothing folded: nothing changes
+    assert n2 == 0 and np.array_equal(out2, sound)

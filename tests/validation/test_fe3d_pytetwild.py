@@ -42,6 +42,33 @@ def test_tetwild_root_stress_matches_gmsh():
 
 
 @pytest.mark.slow
+def test_tetwild_matches_gmsh_on_a_sharp_tool_corner():
+    """The S-tooth from the sharp tool corner: a 12 um micro-fillet in the root.
+
+    fTetWild's envelope (2.3 um) is a fifth of that radius, so curving the mid-edge nodes
+    onto the outline folded P2 elements (det J ratio -4.7) and faces across the corner
+    sat 10.4 um from the outline; now such elements are straightened
+    (pipeline.mesh.surface.straighten_folded) and the tagging tolerance is 4 % of m.
+    The fillet is resolved more coarsely than in 2D (size factor 2), the same in both
+    meshes; bar 3 % as above.
+    """
+    from pipeline.geometry.stooth import build_stooth_rack
+
+    outline = generate_tooth(build_stooth_rack(0.5), 100)
+    fe = FEConfig(teeth=1, face_width_mm=0.5, torque_nm=2.0, engaged_teeth=10)
+    base = FE3DConfig(size_factor=2.0, z_stations=5)
+    gm = analyse_segment_3d(outline, fe, base)
+    tw = analyse_segment_3d(outline, fe, base.model_copy(update={"mesher": "pytetwild"}))
+    assert tw.quality["min_jacobian_ratio"] >= 0.2
+    print(f"straightened {tw.extra['mesh']['straightened_tets']} tets")
+    for case in CASES:
+        a = gm.summary[case]["mid_plane_max_tension_mpa"]
+        b = tw.summary[case]["mid_plane_max_tension_mpa"]
+        print(f"{case}: gmsh {a:.4g} tetwild {b:.4g} ({b / a - 1:+.2%})")
+        assert b == pytest.approx(a, rel=0.03), case
+
+
+@pytest.mark.slow
 def test_user_surface_of_another_tooth_matches_gmsh_on_that_tooth(tmp_path):
     """A user's S-tooth segment STL, analysed while the configured tooth is the involute.
 
