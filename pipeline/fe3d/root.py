@@ -55,7 +55,9 @@ def sample_root_3d(sol: Solution3D, geom: SegmentGeometry, face_width_mm: float,
     # carries one of the two names and a point at the junction can be half a face
     # (0.04 mm on a coarse user surface) from its own group; the nearest surface point
     # is the same material point either way.  gmsh meshes put a vertex there.
-    root_groups = [g for g in dict.fromkeys(f"{nm}_{sd}" for nm, sd, *_ in root_points(geom)) if g in mesh.boundaries]
+    root_groups = [
+        g for g in dict.fromkeys(f"{nm}_{sd}" for nm, sd, *_ in root_points(geom)) if g in mesh.boundaries
+    ]
     for nm, side, ids, q, nrm in root_points(geom):
         group = f"{nm}_{side}"
         if group not in mesh.boundaries:
@@ -63,7 +65,9 @@ def sample_root_3d(sol: Solution3D, geom: SegmentGeometry, face_width_mm: float,
         per_tooth = int(np.sum(ids == ids[0]))
         npt = len(q)
         pts = np.column_stack([np.tile(q, (len(zs), 1)), np.repeat(zs, npt)])
-        smp = sample_surface(mesh, sol.xyz, values, root_groups, pts, max_distance_mm=0.05 * geom.outline.module)
+        smp = sample_surface(
+            mesh, sol.xyz, values, root_groups, pts, max_distance_mm=0.05 * geom.outline.module
+        )
         tan2 = np.column_stack([nrm[:, 1], -nrm[:, 0]])
         tan = np.column_stack([np.tile(tan2, (len(zs), 1)), np.zeros(len(pts))])
         for k, c in enumerate(CASES):

@@ -116,7 +116,11 @@ def compare_to_configured(seg, outline: ToothOutline, cfg_fe: FEConfig) -> tuple
     from pipeline.mesh.surface_outline import polyline_distance_mm
 
     off = polyline_distance_mm(seg.outline.points, outline.points, 0.01 * outline.module)
-    rim = 0.01 * outline.module * outline.z if cfg_fe.rim_thickness_mm is None else float(cfg_fe.rim_thickness_mm)
+    rim = (
+        0.01 * outline.module * outline.z
+        if cfg_fe.rim_thickness_mm is None
+        else float(cfg_fe.rim_thickness_mm)
+    )
     same = off <= seg.tol_mm and abs(seg.geometry.rim_thickness - rim) <= seg.tol_mm
     return 1e3 * off, bool(same)
 

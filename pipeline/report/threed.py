@@ -120,7 +120,11 @@ def threed_table(run: RunData) -> Table | None:
                     f"{c.name}, {LOAD_CASE_LABELS[lc]}: the section z = {o['z_mm']:.2f} mm reads "
                     f"{o['s1_mpa']:.1f} MPa, {o['departure_pct']:+.1f} % off its neighbours: a mesh artefact "
                     f"at this 3D level, left out of the 3D maximum ({num(e3.get('max_tension_mpa'))} MPa without it)"
-                    + ("; the mid-plane value is read off the line through its neighbours." if e3.get("mid_plane_from_neighbours") else ".")
+                    + (
+                        "; the mid-plane value is read off the line through its neighbours."
+                        if e3.get("mid_plane_from_neighbours")
+                        else "."
+                    )
                 )
     if run.two_d:
         t.note(

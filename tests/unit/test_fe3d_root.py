@@ -81,5 +81,7 @@ def test_an_artefact_at_the_mid_plane_is_replaced_by_its_neighbours():
     line[10] = 170.0  # +19 % at z = 0
     s = summarise(_samples(line), 0)["combined"]
     assert s["mid_plane_from_neighbours"]
-    ref = np.polyval(np.polyfit([-2, -1, 1, 2], [140.6, 145.2, 143.8, 142.2], 1), 0)  # INVOLUTE_WG[8, 9, 11, 12]
+    ref = np.polyval(
+        np.polyfit([-2, -1, 1, 2], [140.6, 145.2, 143.8, 142.2], 1), 0
+    )  # INVOLUTE_WG[8, 9, 11, 12]
     assert s["mid_plane_max_tension_mpa"] == pytest.approx(ref, rel=1e-9)
