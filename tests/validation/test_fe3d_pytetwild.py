@@ -24,6 +24,15 @@ from pipeline.geometry.generate import generate_tooth
 from pipeline.geometry.involute import build_involute_rack
 
 
+def assert_mid_plane_close(gm, tw, label: str = "tetwild") -> None:
+    """Central-tooth mid-plane root stress of every case within the brief's 3 % of gmsh's."""
+    for case in CASES:
+        a = gm.summary[case]["mid_plane_max_tension_mpa"]
+        b = tw.summary[case]["mid_plane_max_tension_mpa"]
+        print(f"{case}: gmsh {a:.4g} {label} {b:.4g} ({b / a - 1:+.2%})")
+        assert b == pytest.approx(a, rel=0.03), case
+
+
 @pytest.mark.slow
 def test_tetwild_root_stress_matches_gmsh():
     outline = generate_tooth(build_involute_rack(0.5), 100)
@@ -34,11 +43,7 @@ def test_tetwild_root_stress_matches_gmsh():
         outline, fe, base.model_copy(update={"mesher": "pytetwild", "tetwild_epsilon": 1e-3})
     )
     assert tw.extra["mesh"]["tagging"] == "outline"
-    for case in CASES:
-        a = gm.summary[case]["mid_plane_max_tension_mpa"]
-        b = tw.summary[case]["mid_plane_max_tension_mpa"]
-        print(f"{case}: gmsh {a:.4g} tetwild {b:.4g} ({b / a - 1:+.2%})")
-        assert b == pytest.approx(a, rel=0.03), case
+    assert_mid_plane_close(gm, tw)
 
 
 @pytest.mark.slow
@@ -61,11 +66,7 @@ def test_tetwild_matches_gmsh_on_a_sharp_tool_corner():
     tw = analyse_segment_3d(outline, fe, base.model_copy(update={"mesher": "pytetwild"}))
     assert tw.quality["min_jacobian_ratio"] >= 0.2
     print(f"straightened {tw.extra['mesh']['straightened_tets']} tets")
-    for case in CASES:
-        a = gm.summary[case]["mid_plane_max_tension_mpa"]
-        b = tw.summary[case]["mid_plane_max_tension_mpa"]
-        print(f"{case}: gmsh {a:.4g} tetwild {b:.4g} ({b / a - 1:+.2%})")
-        assert b == pytest.approx(a, rel=0.03), case
+    assert_mid_plane_close(gm, tw)
 
 
 @pytest.mark.slow
@@ -118,8 +119,4 @@ def test_user_surface_of_another_tooth_matches_gmsh_on_that_tooth(tmp_path):
     assert tw.segment.outline.family == "surface"
     print(f"surface: {info}")
     print(f"timings: gmsh {gm.timings['total_s']:.1f} s, surface {tw.timings['total_s']:.1f} s")
-    for case in CASES:
-        a = gm.summary[case]["mid_plane_max_tension_mpa"]
-        b = tw.summary[case]["mid_plane_max_tension_mpa"]
-        print(f"{case}: gmsh {a:.4g} surface {b:.4g} ({b / a - 1:+.2%})")
-        assert b == pytest.approx(a, rel=0.03), case
+    assert_mid_plane_close(gm, tw, "surface")
