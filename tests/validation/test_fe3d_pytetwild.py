@@ -115,7 +115,10 @@ def test_user_surface_of_another_tooth_matches_gmsh_on_that_tooth(tmp_path):
     assert not info["is_configured_segment"]  # S-tooth surface, involute configured: no 3D / 2D ratio
     assert info["rotation_deg"] == pytest.approx(-2.0, abs=1e-4)
     assert info["z_shift_mm"] == pytest.approx(-3.0, abs=1e-9)
-    assert tw.extra["mesh"]["tagging"] == "outline" and tw.extra["mesh"]["snap_kept"] == 0
+    assert tw.extra["mesh"]["tagging"] == "outline"
+    # snapped onto the reconstructed outline; a vertex stays where snapping would flatten
+    # a tet (fTetWild varies run to run: 0 and 6 of ~1e4 seen), within its 2.3 um envelope
+    assert tw.extra["mesh"]["snap_kept"] <= 1e-3 * tw.quality["nodes"]
     assert tw.segment.outline.family == "surface"
     print(f"surface: {info}")
     print(f"timings: gmsh {gm.timings['total_s']:.1f} s, surface {tw.timings['total_s']:.1f} s")
