@@ -55,10 +55,9 @@ def sample_root_3d(sol: Solution3D, geom: SegmentGeometry, face_width_mm: float,
     # carries one of the two names and a point at the junction can be half a face
     # (0.04 mm on a coarse user surface) from its own group; the nearest surface point
     # is the same material point either way.  gmsh meshes put a vertex there.
-    root_groups = [
-        g for g in dict.fromkeys(f"{nm}_{sd}" for nm, sd, *_ in root_points(geom)) if g in mesh.boundaries
-    ]
-    for nm, side, ids, q, nrm in root_points(geom):
+    probes = root_points(geom)
+    root_groups = [g for g in dict.fromkeys(f"{nm}_{sd}" for nm, sd, *_ in probes) if g in mesh.boundaries]
+    for nm, side, ids, q, nrm in probes:
         group = f"{nm}_{side}"
         if group not in mesh.boundaries:
             continue
