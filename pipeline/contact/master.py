@@ -34,16 +34,23 @@ class Segments:
         Unit normal towards the allowed (slave) side.
     nodes : ndarray of int, shape (ns, 2)
         Scalar DOFs of the end nodes of an elastic master; -1 for a rigid one.
+    vertex_normal : ndarray, shape (ns, 2, 2), optional
+        Unit normals at each segment's ends (rigid masters, :func:`rigid_polyline` with
+        ``smooth_normals``): the contact normal is then interpolated along the segment, so
+        it is continuous from one segment to the next.  None: each segment's own normal.
     """
 
     p0: np.ndarray
     p1: np.ndarray
     normal: np.ndarray
     nodes: np.ndarray
+    vertex_normal: np.ndarray | None = None  # (ns, 2, 2): unit normals at p0 and p1, or None
 
     def __post_init__(self) -> None:
         for k in ("p0", "p1", "normal", "nodes"):
             object.__setattr__(self, k, _readonly(getattr(self, k)))
+        if self.vertex_normal is not None:
+            object.__setattr__(self, "vertex_normal", _readonly(self.vertex_normal))
 
     @property
     def rigid(self) -> bool:
@@ -61,8 +68,16 @@ class Segments:
         return Segments(p0, p1, n, self.nodes)
 
 
-def rigid_polyline(points: np.ndarray, side: str) -> Segments:
-    """Closed rigid polyline; ``side`` "inside" or "outside" is where slaves may be."""
+def rigid_polyline(points: np.ndarray, side: str, *, smooth_normals: bool = False) -> Segments:
+    """Closed rigid polyline; ``side`` "inside" or "outside" is where slaves may be.
+
+    ``smooth_normals``: each vertex gets the normalised mean of its two segments'
+    normals and the contact normal is interpolated between a segment's end normals
+    (Phong-style), so it does not jump from one segment to the next.  A slave sitting on
+    a vertex then sees one normal whichever side it is projected on; with the jump a
+    linearised gap about one side's normal puts it on the other side, and back (a
+    2-cycle of the pairing, found on the rigid circular spline at twice the rated torque).
+    """
     p0 = np.asarray(points, float)
     p1 = np.roll(p0, -1, axis=0)
     d = p1 - p0
@@ -74,7 +89,110 @@ def rigid_polyline(points: np.ndarray, side: str) -> Segments:
     if side not in ("inside", "outside"):
         raise ValueError(f"side must be 'inside' or 'outside', not {side!r}")
     n = inward if side == "inside" else -inward
-    return Segments(p0, p1, n, -np.ones((len(p0), 2), np.int64))
+    vn = None
+    if smooth_normals:
+        at_p0 = n + np.roll(n, 1, axis=0)  # vertex p0[i] is shared by segments i - 1 and i
+        at_p0 /= np.linalg.norm(at_p0, axis=1)[:, None]
+        vn = np.stack([at_p0, np.roll(at_p0, -1, axis=0)], axis=1)
+    return Segments(p0, p1, n, -np.ones((len(p0), 2), np.int64), vn)
+
+
+def smooth_outline(
+    points: np.ndarray,
+    *,
+    sigma_mm: float,
+    step_mm: float,
+    corner_deg: float = 6.0,
+    window_mm: float | None = None,
+    max_turn_deg: float = 0.25,
+) -> tuple[np.ndarray, float]:
+    """An open outline (n, 2) with sub-micron noise, as a smooth polyline; (points, max deviation mm).
+
+    The generated circular spline is the boundary of a union of sampled flexspline poses:
+    between two samples it carries a scallop (a cusp with a slope jump of a few degrees
+    every few microns, depth about ``sigma_mm``).  A node pressed on a cusp has no
+    defined normal.  Here the outline is resampled at ``step_mm`` / 4, split at its
+    corners (chord directions over ``window_mm`` either side turning by more than
+    ``corner_deg``: the tip edge, branch junctions of the envelope, the root pocket),
+    and each piece between corners is a cubic smoothing spline (residual about
+    ``sigma_mm`` per point; corner points kept), resampled so that no segment is longer
+    than ``step_mm`` or turns by more than ``max_turn_deg``.  The deviation returned is
+    the largest distance of an input point from the result (the caller states it).
+    """
+    from scipy.interpolate import splev, splprep
+
+    P = np.asarray(points, float)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+    h = step_mm / 4
+    ss = np.linspace(0.0, s[-1], max(int(np.ceil(s[-1] / h)), 2) + 1)
+    Q = np.column_stack([np.interp(ss, s, P[:, 0]), np.interp(ss, s, P[:, 1])])
+    k = max(int(round((window_mm or 2 * step_mm) / (ss[1] - ss[0]))), 1)
+    # windowed turn at every interior sample: chord (i - k, i) against chord (i, i + k)
+    turn = np.zeros(len(Q))
+    if len(Q) > 2 * k:
+        a = Q[k:-k] - Q[: -2 * k]
+        b = Q[2 * k :] - Q[k:-k]
+        turn[k:-k] = np.degrees(
+            np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], np.sum(a * b, axis=1)))
+        )
+    corners = [0]
+    above = turn > corner_deg
+    i = 0
+    while i < len(Q):
+        if above[i]:
+            j = i
+            while j + 1 < len(Q) and above[j + 1]:
+                j += 1
+            corners.append(i + int(np.argmax(turn[i : j + 1])))
+            i = j + 1
+        else:
+            i += 1
+    corners.append(len(Q) - 1)
+    # each corner snapped to the input vertex that turns most within a resampling step
+    # of it (the grid need not pass through the corner itself)
+    d_in = np.diff(P, axis=0)
+    a_in = np.arctan2(d_in[:, 1], d_in[:, 0])
+    raw_turn = np.zeros(len(P))
+    raw_turn[1:-1] = np.abs(np.angle(np.exp(1j * np.diff(a_in))))
+    s_corner = [0.0]
+    for c in sorted(set(corners))[1:-1]:
+        near = np.flatnonzero(np.abs(s - ss[c]) <= ss[1] - ss[0])
+        if len(near):
+            s_corner.append(float(s[near[np.argmax(raw_turn[near])]]))
+        else:
+            s_corner.append(float(ss[c]))
+    s_corner.append(float(s[-1]))
+    s_corner = sorted(set(s_corner))
+    out = [P[:1]]
+    for sa, sb in zip(s_corner[:-1], s_corner[1:], strict=True):
+        inner = ss[(ss > sa + 1e-3 * (ss[1] - ss[0])) & (ss < sb - 1e-3 * (ss[1] - ss[0]))]
+        sp_ = np.concatenate([[sa], inner, [sb]])
+        piece = np.column_stack([np.interp(sp_, s, P[:, 0]), np.interp(sp_, s, P[:, 1])])
+        if len(piece) < 6:  # too short to smooth: keep the resampled points
+            out.append(piece[1:])
+            continue
+        w = np.ones(len(piece))
+        w[[0, -1]] = 1e4  # the corners stay where they are
+        tck, _ = splprep(piece.T, w=w, s=len(piece) * sigma_mm**2, k=3)
+        uu = np.linspace(0.0, 1.0, 8 * len(piece) + 1)
+        c = np.array(splev(uu, tck)).T
+        dc = np.diff(c, axis=0)
+        ds = np.linalg.norm(dc, axis=1)
+        ang = np.unwrap(np.arctan2(dc[:, 1], dc[:, 0]))
+        turn_c = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(ang)))])
+        measure = np.concatenate([[0.0], np.cumsum(ds)]) / step_mm
+        measure = measure + np.concatenate([turn_c, turn_c[-1:]]) / np.radians(max_turn_deg)
+        n_seg = max(int(np.ceil(measure[-1])), 1)
+        pick = np.searchsorted(measure, np.linspace(0.0, measure[-1], n_seg + 1))
+        pick = np.unique(np.clip(pick, 0, len(c) - 1))
+        pts = c[pick]
+        pts[0], pts[-1] = piece[0], piece[-1]
+        out.append(pts[1:])
+    R = np.vstack(out)
+    import shapely
+
+    dev = float(np.max(shapely.distance(shapely.LineString(R), shapely.points(P))))
+    return R, dev
 
 
 def elastic_boundary(basis, facets: np.ndarray) -> Segments:
@@ -120,6 +238,7 @@ def project(master: Segments, points: np.ndarray, k: int = 8) -> Projection:
 
     The gap is (p - c) . n with c the closest point and n that segment's normal: the
     signed distance on the segment's interior, its normal-direction part beyond an end.
+    With vertex normals n is interpolated between the segment's end normals at c.
     """
     pts = np.atleast_2d(np.asarray(points, float))
     mid = 0.5 * (master.p0 + master.p1)
@@ -145,5 +264,9 @@ def project(master: Segments, points: np.ndarray, k: int = 8) -> Projection:
         todo = todo[~done]
         k = min(2 * k, len(mid))
     n = master.normal[seg]
+    if master.vertex_normal is not None:
+        vn = master.vertex_normal[seg]
+        n = (1.0 - tt)[:, None] * vn[:, 0] + tt[:, None] * vn[:, 1]
+        n /= np.linalg.norm(n, axis=1)[:, None]
     gap = np.sum((pts - cc) * n, axis=1)
     return Projection(seg, tt, gap, n)

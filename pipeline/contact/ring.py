@@ -5,7 +5,9 @@ b; P2 triangles on the sector-built ring mesh of :mod:`pipeline.mesh.ring_mesh`)
 
 - Circular spline (CS), ``circular_spline``: ``"rigid"`` (default) rigid and fixed, its
   generated outline repeated round the ring with a tooth space centred on the major axis
-  (+y); ``"elastic"`` the CS ring meshed (:func:`pipeline.mesh.cs_ring_mesh.mesh_cs_ring`,
+  (+y), smoothed first (:func:`smoothed_cs`: the envelope of sampled poses is scalloped,
+  slope jumps of 2-3 deg every 6-10 um, on which a pressed node has no normal and the
+  pairing cycled) and given continuous vertex normals; ``"elastic"`` the CS ring meshed (:func:`pipeline.mesh.cs_ring_mesh.mesh_cs_ring`,
   P2, outer radius ``cs_outer_radius_coef`` x its root radius unless given) and held on
   its outer circle, its tooth surface (tips, both flanks, roots) the elastic master.
 - Wave generator (``bore``): ``"cam"`` a rigid cam (cosine r_b + w0 cos 2phi, or an
@@ -136,7 +138,9 @@ def physics_text(cfg: ContactConfig, plane: str, b: float, w0: float) -> str:
     cs_text = (
         "Circular spline elastic (P2 ring held on its outer circle)"
         if cfg.circular_spline == "elastic"
-        else "Circular spline rigid and fixed"
+        else "Circular spline rigid and fixed, its surface the generated outline smoothed (the envelope's "
+        "sub-micron scallops removed, corners kept; deviation stated with the results) with normals "
+        "continuous from segment to segment"
     )
     solver = (
         "ring factorised once and condensed onto the contact rows"
@@ -174,10 +178,34 @@ def _ring_mesh(fs, fe_cfg, cfg: ContactConfig):
     return geom, to_skfem(rm.mesh), rm
 
 
-def _cs_master(cs) -> Segments:
+# The rigid circular spline's contact surface: the generated outline smoothed
+# (:func:`pipeline.contact.master.smooth_outline`) with these settings, multiples of m:
+# scallop depth of the default 1441-pose envelope about 0.05 um at m 0.3 (slope jumps of
+# 2-3 deg every 6-10 um, read off the outline), so sigma 1.7e-4 m; segments of at most
+# 0.008 m (2.4 um, a third of the finest flank node spacing of the ring mesh) and 0.25 deg.
+CS_SMOOTH_SIGMA_COEF = 1.7e-4
+CS_SMOOTH_STEP_COEF = 0.008
+
+
+def smoothed_cs(cs):
+    """(outline with the smoothed half tooth, largest deviation from the generated one, mm)."""
+    from scipy.spatial import cKDTree
+
+    from pipeline.contact.master import smooth_outline
+
+    m = cs.module_mm
+    pts, dev = smooth_outline(cs.points, sigma_mm=CS_SMOOTH_SIGMA_COEF * m, step_mm=CS_SMOOTH_STEP_COEF * m)
+    pts[0, 0] = 0.0  # the tip middle stays on the tooth axis (the mirror joins there)
+    names = cs.names[cKDTree(cs.points).query(pts)[1]]
+    return replace(cs, points=pts, names=names), dev
+
+
+def _cs_master(cs) -> tuple[Segments, float]:
+    """The rigid CS surface round the ring and the smoothing's largest deviation [mm]."""
     from pipeline.geometry.segment import rotate_polar
 
-    return rigid_polyline(rotate_polar(cs.gear(), np.pi / cs.z), "inside")
+    sm, dev = smoothed_cs(cs)
+    return rigid_polyline(rotate_polar(sm.gear(), np.pi / cs.z), "inside", smooth_normals=True), dev
 
 
 def solve_ring_contact(
@@ -301,7 +329,7 @@ def solve_ring_contact(
     tip_facets = mesh_sk.boundaries.get("tip", np.zeros(0, int))
     tip_nodes = np.unique(basis.get_dofs(tip_facets).all()) if len(tip_facets) else np.zeros(0, int)
     is_tip = np.isin(tnodes, tip_nodes)
-    cs_master = None if cs is None else _cs_master(cs)
+    cs_master, cs_dev = (None, None) if cs is None else _cs_master(cs)
     search = cfg.search_distance_coef * m
     # the system the contact acts on: the FS ring alone, or FS and elastic CS side by side
     n_fs = N
@@ -309,7 +337,7 @@ def solve_ring_contact(
     cs_body = None
     if cs is not None and cfg.circular_spline == "elastic":
         cs_body = _cs_body(cs, fe_cfg, cfg, n_fs // 2)
-        cs_master = cs_body.master
+        cs_master, cs_dev = cs_body.master, None
         K_all = sp.block_diag([K, cs_body.K], format="csr")
         n_cs = cs_body.K.shape[0]
         f_a_all, f_b_all = np.concatenate([f_a, np.zeros(n_cs)]), np.concatenate([f_b, np.zeros(n_cs)])
@@ -497,6 +525,18 @@ def solve_ring_contact(
                     lam_prev.get(worst, 0.0) if worst is not None else 0.0,
                     lam_map.get(worst, 0.0) if worst is not None else 0.0,
                 )
+                if worst is not None:
+                    r_w = np.flatnonzero(key == worst)
+                    if len(r_w):
+                        r_w = int(r_w[0])
+                        logger.debug(
+                            "  that row: segment %d, t %.4f, normal (%.5f, %.5f), gap at the reference %.3e mm",
+                            rows.segment[r_w],
+                            rows.t[r_w],
+                            rows.normal[r_w, 0],
+                            rows.normal[r_w, 1],
+                            rows.g0[r_w] + float((rows.matrix(len(ref))[r_w] @ ref)[0]),
+                        )
             if (
                 lam_prev is not None
                 and set(new_nodes) == set(act_nodes)
@@ -579,7 +619,7 @@ def solve_ring_contact(
             "lcp_s": lcp_s[0],
         },
         len(tnodes),
-        {}
+        ({} if cs_dev is None else {"cs_smoothing_deviation_mm": cs_dev})
         if cs_body is None
         else {
             "cs_dofs": cs_body.dofs,

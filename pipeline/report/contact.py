@@ -460,6 +460,11 @@ def contact_context(run) -> dict:
         "contact_failed": failed,
         "contact_dropped": dropped,
         "contact_physics": [{"cases": ", ".join(v), "text": k} for k, v in physics.items()],
+        "contact_smoothing": ", ".join(
+            f"{n} {r.summary['cs_smoothing_deviation_um']:.2f}"
+            for n, r in recs.items()
+            if r.ok and r.summary.get("cs_smoothing_deviation_um") is not None
+        ),
         "contact_stage_note": first.get("stage_note", ""),
         "contact_kinematic_text": KINEMATIC_TEXT,
         "contact_leaves_out": first.get("windup_leaves_out", ""),

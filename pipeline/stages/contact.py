@@ -366,6 +366,11 @@ def contact_summary(stage: ContactStage) -> dict:
     out.update(
         {
             "physics": r.physics,
+            # rigid CS: the largest distance of the generated outline from the smoothed
+            # contact surface (um; None for the elastic CS, whose surface is its mesh)
+            "cs_smoothing_deviation_um": None
+            if r.extra.get("cs_smoothing_deviation_mm") is None
+            else 1e3 * r.extra["cs_smoothing_deviation_mm"],
             "dofs": r.dofs,
             "tooth_surface_nodes": r.candidates,
             "cup_stiffness_nm_per_rad": r.cup_stiffness_nm_per_rad,

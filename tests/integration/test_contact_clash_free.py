@@ -77,3 +77,24 @@ def test_first_contact_from_no_contact_on_a_finer_fillet_mesh():
     assert np.all(s0.tooth_force_n == 0.0)
     assert np.count_nonzero(s1.tooth_force_n) >= 2
     assert abs(s1.moments["teeth_nm"] - T_NM) < 1e-6 * T_NM
+
+
+def test_cam_bore_pairing_converges_on_the_smoothed_cs(pair_and_mesh):
+    # On the rigid CS as generated (a scalloped polyline, slope jumps of a few degrees
+    # every few microns) this case failed at no load: "contact pairing not converged in
+    # 12 re-linearisations" (a node on a cusp alternating between its two sides).  On
+    # the smoothed surface with continuous normals every torque converges; 5 is the
+    # most linearisations any torque needed here (3) with room for round-off.
+    fs, cs, fe_cfg, mesh = pair_and_mesh
+    torques = (0.0, T_NM, 4 * T_NM, 8 * T_NM)
+    cfg = ContactConfig(enabled=True, bore="cam", roi_teeth=1, coarse_factor=1.0, torques_nm=torques, max_outer=12)
+    r = solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh)
+    assert [s.torque_nm for s in r.steps] == list(torques)
+    for s in r.steps:
+        assert s.outer <= 5
+        # equilibrium of the FS: tooth, cam and output moments (1e-6: round-off of exact
+        # multipliers, the issue's bar)
+        assert s.moments["residual_rel"] < 1e-6
+    # the smoothing moved the CS surface by less than 0.1 % of m (1 um at m 1): far below
+    # the 5 um half backlash the pair is built with
+    assert 0.0 < r.extra["cs_smoothing_deviation_mm"] < 1e-3 * cc.MODULE_MM
