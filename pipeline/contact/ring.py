@@ -122,6 +122,7 @@ class RingContactResult:
     timings: dict
     candidates: int
     extra: dict = field(default_factory=dict)
+    dropped: dict = field(default_factory=dict)  # torques not solved (``drop_above_nm``) and why
 
 
 def physics_text(cfg: ContactConfig, plane: str, b: float, w0: float) -> str:
@@ -209,7 +210,7 @@ def _cs_master(cs) -> tuple[Segments, float]:
 
 
 def solve_ring_contact(
-    *, fs_outline, cs_outline, fe_cfg, contact_cfg: ContactConfig, mesh=None
+    *, fs_outline, cs_outline, fe_cfg, contact_cfg: ContactConfig, mesh=None, drop_above_nm: float | None = None
 ) -> RingContactResult:
     """Solve the ring's contact at every torque of ``contact_cfg.torques_nm``.
 
@@ -224,6 +225,11 @@ def solve_ring_contact(
         The ``[contact]`` table.
     mesh : tuple (geometry, skfem mesh), optional
         A ring mesh to reuse (tests); default: meshed from the size rules.
+    drop_above_nm : float, optional
+        A torque of magnitude above this (the rated one, say) whose contact does not
+        converge ends the torque loop instead of failing the case: it and the larger
+        torques are listed in ``RingContactResult.dropped`` with the reason, the
+        torques below keep their results.  None: any failure raises.
     """
     from skfem import Basis, ElementTriP2
 
@@ -470,131 +476,144 @@ def solve_ring_contact(
     # 2. torques, ascending in magnitude from the no-load state
     torques = sorted(set((0.0, *cfg.torques_nm)), key=abs) if cs_master is not None else [0.0]
     steps, u_states, prev_active_nodes = [], [], None
+    dropped: dict = {}
     for T in torques:
-        t0 = time.perf_counter()
-        bs0 = comp.back_solves if comp is not None else 0
-        target = -T * 1000.0 / b  # ccw moment on the FS per unit face width [N mm / mm]
-        lam_prev, act_nodes, iters, nf = None, prev_active_nodes, [], 0
-        ref = u_ref
-        changes, relaxed = [], False
-        for _ in range(cfg.max_outer):
-            rows, cand, ncam = rows_about(ref)
-            key = _node_keys(rows, ncam)
-            active0 = None if act_nodes is None else np.isin(key, act_nodes)
-            # no load: with no tooth touching at theta = 0 the ring (and the output) turns
-            # freely (on the frictionless cam, or with a prescribed bore), the torque row
-            # is singular and an undetermined turn let the no-load pairing drift: the
-            # rotation is defined as 0, as in the wave-generator state; if a tooth touches
-            # at theta = 0 the torque row fixes theta as at any torque
-            free_turn = T == 0.0 and len(cand) > 0
-            res, nfac = solve(rows, None if free_turn else (target if len(cand) else None), active0)
-            if free_turn and res.active[ncam:].any():
-                res, nfac2 = solve(rows, target, active0)
-                nfac += nfac2
-            iters.append(res.iterations)
-            nf += nfac
-            new_nodes = key[res.active]
-            lam_map = dict(zip(key[res.active], res.lam[res.active], strict=True))
-            logger.info(
-                "torque %g N m, linearisation %d: %d rows, %d active (%d before), force change %.2e",
-                T,
-                len(iters),
-                len(rows),
-                len(new_nodes),
-                -1 if act_nodes is None else len(act_nodes),
-                np.inf if lam_prev is None else _change_map(lam_map, lam_prev),
-            )
-            if lam_prev is not None and logger.isEnabledFor(logging.DEBUG):
-                sw = set(new_nodes) ^ set(act_nodes)
-                worst = max(lam_map, key=lambda k: abs(lam_map[k] - lam_prev.get(k, 0.0)), default=None)
-                logger.debug(
-                    "  switched rows %d (largest force among them %.3g of the max); largest change at key %s "
-                    "(%s), %.4g -> %.4g",
-                    len(sw),
-                    max((max(lam_map.get(k, 0.0), lam_prev.get(k, 0.0)) for k in sw), default=0.0)
-                    / max(max(lam_map.values(), default=1.0), 1e-300),
-                    worst,
-                    "cam"
-                    if worst is not None and worst < 0
-                    else "tooth %s"
-                    % (
-                        tooth_of[np.flatnonzero(tnodes == worst)[0]]
-                        if worst is not None and worst >= 0 and np.any(tnodes == worst)
-                        else "?"
-                    ),
-                    lam_prev.get(worst, 0.0) if worst is not None else 0.0,
-                    lam_map.get(worst, 0.0) if worst is not None else 0.0,
+        try:
+            t0 = time.perf_counter()
+            bs0 = comp.back_solves if comp is not None else 0
+            target = -T * 1000.0 / b  # ccw moment on the FS per unit face width [N mm / mm]
+            lam_prev, act_nodes, iters, nf = None, prev_active_nodes, [], 0
+            ref = u_ref
+            changes, relaxed = [], False
+            for _ in range(cfg.max_outer):
+                rows, cand, ncam = rows_about(ref)
+                key = _node_keys(rows, ncam)
+                active0 = None if act_nodes is None else np.isin(key, act_nodes)
+                # no load: with no tooth touching at theta = 0 the ring (and the output) turns
+                # freely (on the frictionless cam, or with a prescribed bore), the torque row
+                # is singular and an undetermined turn let the no-load pairing drift: the
+                # rotation is defined as 0, as in the wave-generator state; if a tooth touches
+                # at theta = 0 the torque row fixes theta as at any torque
+                free_turn = T == 0.0 and len(cand) > 0
+                res, nfac = solve(rows, None if free_turn else (target if len(cand) else None), active0)
+                if free_turn and res.active[ncam:].any():
+                    res, nfac2 = solve(rows, target, active0)
+                    nfac += nfac2
+                iters.append(res.iterations)
+                nf += nfac
+                new_nodes = key[res.active]
+                lam_map = dict(zip(key[res.active], res.lam[res.active], strict=True))
+                logger.info(
+                    "torque %g N m, linearisation %d: %d rows, %d active (%d before), force change %.2e",
+                    T,
+                    len(iters),
+                    len(rows),
+                    len(new_nodes),
+                    -1 if act_nodes is None else len(act_nodes),
+                    np.inf if lam_prev is None else _change_map(lam_map, lam_prev),
                 )
-                if worst is not None:
-                    r_w = np.flatnonzero(key == worst)
-                    if len(r_w):
-                        r_w = int(r_w[0])
-                        logger.debug(
-                            "  that row: segment %d, t %.4f, normal (%.5f, %.5f), gap at the reference %.3e mm",
-                            rows.segment[r_w],
-                            rows.t[r_w],
-                            rows.normal[r_w, 0],
-                            rows.normal[r_w, 1],
-                            rows.g0[r_w] + float((rows.matrix(len(ref))[r_w] @ ref)[0]),
-                        )
-            if (
-                lam_prev is not None
-                and set(new_nodes) == set(act_nodes)
-                and _change_map(lam_map, lam_prev) <= cfg.force_rtol
-            ):
-                break
-            changes.append(np.inf if lam_prev is None else _change_map(lam_map, lam_prev))
-            # a pairing that does not contract (a slave alternating between neighbouring
-            # master segments, or tooth pairs switching) is re-linearised about the
-            # mean of the last reference and the new solution (under-relaxation 1/2);
-            # the fixed point, and so the converged result, is the same
-            # (kept for the rest of this torque once it happened: relaxing only every
-            # other step let an oscillating pairing bounce back, 0.75 per two steps)
-            relaxed = relaxed or (len(changes) >= 2 and changes[-1] > cfg.relax_ratio * changes[-2])
-            lam_prev, act_nodes = lam_map, new_nodes
-            ref = 0.5 * (ref + res.u) if relaxed else res.u
-        else:
-            raise ContactError(
-                f"torque {T:g} N m: contact pairing not converged in {cfg.max_outer} re-linearisations"
+                if lam_prev is not None and logger.isEnabledFor(logging.DEBUG):
+                    sw = set(new_nodes) ^ set(act_nodes)
+                    worst = max(lam_map, key=lambda k: abs(lam_map[k] - lam_prev.get(k, 0.0)), default=None)
+                    logger.debug(
+                        "  switched rows %d (largest force among them %.3g of the max); largest change at key %s "
+                        "(%s), %.4g -> %.4g",
+                        len(sw),
+                        max((max(lam_map.get(k, 0.0), lam_prev.get(k, 0.0)) for k in sw), default=0.0)
+                        / max(max(lam_map.values(), default=1.0), 1e-300),
+                        worst,
+                        "cam"
+                        if worst is not None and worst < 0
+                        else "tooth %s"
+                        % (
+                            tooth_of[np.flatnonzero(tnodes == worst)[0]]
+                            if worst is not None and worst >= 0 and np.any(tnodes == worst)
+                            else "?"
+                        ),
+                        lam_prev.get(worst, 0.0) if worst is not None else 0.0,
+                        lam_map.get(worst, 0.0) if worst is not None else 0.0,
+                    )
+                    if worst is not None:
+                        r_w = np.flatnonzero(key == worst)
+                        if len(r_w):
+                            r_w = int(r_w[0])
+                            logger.debug(
+                                "  that row: segment %d, t %.4f, normal (%.5f, %.5f), gap at the reference %.3e mm",
+                                rows.segment[r_w],
+                                rows.t[r_w],
+                                rows.normal[r_w, 0],
+                                rows.normal[r_w, 1],
+                                rows.g0[r_w] + float((rows.matrix(len(ref))[r_w] @ ref)[0]),
+                            )
+                if (
+                    lam_prev is not None
+                    and set(new_nodes) == set(act_nodes)
+                    and _change_map(lam_map, lam_prev) <= cfg.force_rtol
+                ):
+                    break
+                changes.append(np.inf if lam_prev is None else _change_map(lam_map, lam_prev))
+                # a pairing that does not contract (a slave alternating between neighbouring
+                # master segments, or tooth pairs switching) is re-linearised about the
+                # mean of the last reference and the new solution (under-relaxation 1/2);
+                # the fixed point, and so the converged result, is the same
+                # (kept for the rest of this torque once it happened: relaxing only every
+                # other step let an oscillating pairing bounce back, 0.75 per two steps)
+                relaxed = relaxed or (len(changes) >= 2 and changes[-1] > cfg.relax_ratio * changes[-2])
+                lam_prev, act_nodes = lam_map, new_nodes
+                ref = 0.5 * (ref + res.u) if relaxed else res.u
+            else:
+                raise ContactError(
+                    f"torque {T:g} N m: contact pairing not converged in {cfg.max_outer} re-linearisations"
+                )
+            outer = len(iters)
+            prev_active_nodes = new_nodes
+            u_ref = res.u if T == 0.0 else u_ref
+            steps.append(
+                _step(
+                    T,
+                    res,
+                    rows,
+                    ncam,
+                    cand,
+                    tnodes,
+                    tooth_of,
+                    loc_x,
+                    is_tip,
+                    locs_all,
+                    b,
+                    w_bore,
+                    th_b,
+                    torque_all,
+                    z,
+                    outer,
+                    tuple(iters),
+                    nf,
+                    time.perf_counter() - t0,
+                )
             )
-        outer = len(iters)
-        prev_active_nodes = new_nodes
-        u_ref = res.u if T == 0.0 else u_ref
-        steps.append(
-            _step(
+            if comp is not None:
+                steps[-1] = replace(steps[-1], back_solves=comp.back_solves - bs0)
+            if cs_body is not None:
+                steps[-1] = replace(steps[-1], cs_reaction=cs_body.reaction(res, rows, ncam, b))
+            u_states.append(res.u[:n_fs])
+            logger.info(
+                "torque %g N m: %d outer, active-set iterations %s, %.2f s",
                 T,
-                res,
-                rows,
-                ncam,
-                cand,
-                tnodes,
-                tooth_of,
-                loc_x,
-                is_tip,
-                locs_all,
-                b,
-                w_bore,
-                th_b,
-                torque_all,
-                z,
                 outer,
-                tuple(iters),
-                nf,
+                iters,
                 time.perf_counter() - t0,
             )
-        )
-        if comp is not None:
-            steps[-1] = replace(steps[-1], back_solves=comp.back_solves - bs0)
-        if cs_body is not None:
-            steps[-1] = replace(steps[-1], cs_reaction=cs_body.reaction(res, rows, ncam, b))
-        u_states.append(res.u[:n_fs])
-        logger.info(
-            "torque %g N m: %d outer, active-set iterations %s, %.2f s",
-            T,
-            outer,
-            iters,
-            time.perf_counter() - t0,
-        )
+        except ContactError as exc:
+            # a torque above ``drop_above_nm`` that does not converge costs only itself and
+            # the larger ones: the solved steps (and the setup) are kept
+            if drop_above_nm is None or abs(T) <= drop_above_nm * (1 + 1e-9):
+                raise
+            dropped = {
+                "torques_nm": [t for t in torques if abs(t) >= abs(T)],
+                "reason": f"{type(exc).__name__}: {exc}",
+            }
+            logger.warning("contact at %g N m not solved (%s); kept the torques below it", T, exc)
+            break
     t_solve = time.perf_counter() - t_start - t_mesh
     t1 = time.perf_counter()
     steps = _root_stresses(steps, u_states, basis, geom, E, nu, fe_cfg.plane)
@@ -626,6 +645,7 @@ def solve_ring_contact(
             "cs_outer_radius_mm": cs_body.outer_radius_mm,
             "cs_segments": len(cs_master.p0),
         },
+        dropped,
     )
 
 

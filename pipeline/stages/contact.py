@@ -191,30 +191,19 @@ def analyse_contact(*, cfg, geometry, engagement, stiffness, ring, fe2d) -> Cont
         fe2d=fe2d,
     )
     t_kin = time.perf_counter() - t0
-    dropped: dict = {}
     try:
-        try:
-            res = solve_ring_contact(
-                fs_outline=geometry.flexspline, cs_outline=geometry.circular, fe_cfg=fe_cfg, contact_cfg=cc
-            )
-        except PipelineError as exc:
-            # a torque above the rated one that does not converge must not cost the rated
-            # numbers: solve once more up to the rated torque and record what was dropped
-            rated = abs(fe_cfg.torque_nm)
-            keep = tuple(t for t in cc.torques_nm if abs(t) <= rated * (1 + TORQUE_MATCH_RTOL))
-            if len(keep) == len(cc.torques_nm) or not keep:
-                raise
-            dropped = {
-                "torques_nm": [t for t in cc.torques_nm if t not in keep],
-                "reason": f"{type(exc).__name__}: {exc}",
-            }
-            logger.warning("contact failed (%s); solving again up to the rated torque only", exc)
-            res = solve_ring_contact(
-                fs_outline=geometry.flexspline,
-                cs_outline=geometry.circular,
-                fe_cfg=fe_cfg,
-                contact_cfg=cc.model_copy(update={"torques_nm": keep}),
-            )
+        # a torque above the rated one that does not converge must not cost the rated
+        # numbers: the solver keeps the torques below it and records what was dropped
+        res = solve_ring_contact(
+            fs_outline=geometry.flexspline,
+            cs_outline=geometry.circular,
+            fe_cfg=fe_cfg,
+            contact_cfg=cc,
+            drop_above_nm=abs(fe_cfg.torque_nm) * (1 + TORQUE_MATCH_RTOL),
+        )
+        dropped = dict(res.dropped)
+        if dropped:
+            logger.warning("contact: %s N m not solved (%s)", dropped["torques_nm"], dropped["reason"])
     except PipelineError as exc:
         logger.warning("contact failed: %s", exc)
         return ContactStage(

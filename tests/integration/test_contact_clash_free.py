@@ -98,3 +98,30 @@ def test_cam_bore_pairing_converges_on_the_smoothed_cs(pair_and_mesh):
     # the smoothing moved the CS surface by less than 0.1 % of m (1 um at m 1): far below
     # the 5 um half backlash the pair is built with
     assert 0.0 < r.extra["cs_smoothing_deviation_mm"] < 1e-3 * cc.MODULE_MM
+
+
+def test_a_torque_above_the_limit_that_fails_is_dropped_without_a_second_setup(pair_and_mesh, monkeypatch):
+    # a failure injected into the condensed solve at 4 T: with drop_above_nm = T the
+    # solver keeps 0 and T, lists 4 T and 8 T as dropped, and the case's factorisations
+    # stay the two of one setup (the retry of the earlier stage redid the whole setup)
+    import pipeline.contact.ring as ring
+    from pipeline.contact.lcp import ContactError
+
+    fs, cs, fe_cfg, mesh = pair_and_mesh
+    real = ring.solve_rows_condensed
+    fail_target = -4 * T_NM * 1000.0 / fe_cfg.face_width_mm
+
+    def flaky(*a, **kw):
+        if kw.get("torque") is not None and abs(kw["target"] - fail_target) < 1e-9 * abs(fail_target):
+            raise ContactError("injected")
+        return real(*a, **kw)
+
+    monkeypatch.setattr(ring, "solve_rows_condensed", flaky)
+    torques = (0.0, T_NM, 4 * T_NM, 8 * T_NM)
+    cfg = ContactConfig(enabled=True, bore="cam", roi_teeth=1, coarse_factor=1.0, torques_nm=torques, max_outer=12)
+    r = solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh, drop_above_nm=T_NM)
+    assert [s.torque_nm for s in r.steps] == [0.0, T_NM]
+    assert r.dropped["torques_nm"] == [4 * T_NM, 8 * T_NM] and "injected" in r.dropped["reason"]
+    assert r.timings["factorizations"] == 2
+    with pytest.raises(ContactError):  # at or below the limit a failure is the case's
+        solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh, drop_above_nm=5 * T_NM)

@@ -112,7 +112,10 @@ def test_rated_torque_not_solved_and_failed_solve():
     assert contact_columns(failed)["contact_error"] == "ContactError: not converged"
 
 
-def test_a_torque_above_rated_that_fails_is_dropped_and_the_rest_solved_again(monkeypatch):
+def test_the_stage_lets_the_solver_drop_torques_above_rated(monkeypatch):
+    # the solver is asked to keep going above the rated torque (drop_above_nm) and its
+    # record of dropped torques reaches the summary; one solve, no second setup
+    from dataclasses import replace
     from types import SimpleNamespace
 
     import pipeline.contact.ring as ring
@@ -123,11 +126,13 @@ def test_a_torque_above_rated_that_fails_is_dropped_and_the_rest_solved_again(mo
 
     calls = []
 
-    def fake_solve(*, fs_outline, cs_outline, fe_cfg, contact_cfg, mesh=None):
-        calls.append(contact_cfg.torques_nm)
-        if 20.0 in contact_cfg.torques_nm:
-            raise ContactError("torque 20 N m: contact pairing not converged in 8 re-linearisations")
-        return _result(contact_cfg.torques_nm)
+    def fake_solve(*, fs_outline, cs_outline, fe_cfg, contact_cfg, mesh=None, drop_above_nm=None):
+        calls.append((contact_cfg.torques_nm, drop_above_nm))
+        if drop_above_nm is None or drop_above_nm < 10.0:
+            raise ContactError("torque 10 N m: contact pairing not converged in 8 re-linearisations")
+        kept = tuple(t for t in contact_cfg.torques_nm if abs(t) <= drop_above_nm)
+        reason = "ContactError: torque 20 N m: contact pairing not converged in 8 re-linearisations"
+        return replace(_result(kept), dropped={"torques_nm": [20.0], "reason": reason})
 
     monkeypatch.setattr(ring, "solve_ring_contact", fake_solve)
     monkeypatch.setattr(stage_mod, "kinematic_beside", lambda **kw: dict(KIN))
@@ -143,19 +148,7 @@ def test_a_torque_above_rated_that_fails_is_dropped_and_the_rest_solved_again(mo
         ring=None,
         fe2d=None,
     )
-    assert calls == [(0.0, 5.0, 10.0, 20.0), (0.0, 5.0, 10.0)]
+    assert len(calls) == 1 and calls[0][1] == pytest.approx(10.0, rel=1e-6)
     s = contact_summary(st)
     assert s["status"] == "ok" and s["rated"]["torque_nm"] == 10.0
     assert s["dropped_torques"]["torques_nm"] == [20.0] and "not converged" in s["dropped_torques"]["reason"]
-    # a failure at or below the rated torque is a failed stage (no second try)
-    cfg2 = SimpleNamespace(fe=FEConfig(torque_nm=20.0), contact=cfg.contact)
-    calls.clear()
-    st2 = stage_mod.analyse_contact(
-        cfg=cfg2,
-        geometry=geometry,
-        engagement=SimpleNamespace(kinematic=None),
-        stiffness=None,
-        ring=None,
-        fe2d=None,
-    )
-    assert calls == [(0.0, 5.0, 10.0, 20.0)] and not st2.ok and "not converged" in st2.error
