@@ -104,8 +104,18 @@ def _spd_inverse(S: np.ndarray) -> np.ndarray:
     inv, info = lapack.dpotri(c, lower=True, overwrite_c=True)
     if info != 0:
         raise SolverError(f"inverting the condensed stiffness failed (potri info {info})")
-    low = np.tril(inv)
-    return low + np.tril(low, -1).T
+    # potri fills the lower triangle; mirror it in place, a block of rows at a time
+    # (np.tril copies of the whole matrix cost seconds and twice its memory)
+    n = inv.shape[0]
+    for i0 in range(0, n, 512):
+        i1 = min(i0 + 512, n)
+        inv[i0:i1, i1:] = inv[i1:, i0:i1].T
+        blk = inv[i0:i1, i0:i1]
+        low = np.tril(blk)
+        inv[i0:i1, i0:i1] = low + np.tril(low, -1).T
+    # LAPACK hands back Fortran order; the matrix is symmetric, so its transpose is the
+    # same matrix in C order (sparse @ dense products would copy a Fortran array)
+    return inv.T if not inv.flags.c_contiguous else inv
 
 
 class Compliance:

@@ -29,6 +29,7 @@ import logging
 import time
 
 import numpy as np
+import scipy.sparse as sp
 
 from pipeline.contact.active_set import ActiveSetResult
 from pipeline.contact.compliance import Compliance
@@ -66,10 +67,14 @@ def solve_rows_condensed(
     if np.any(fpos[used] < 0):
         raise ContactError("a contact row acts on a Dirichlet DOF")
     comp.extend(fpos[used])
-    Bu = B[:, used]
-    G = comp.restricted(fpos[used])
-    BG = np.asarray(Bu @ G)
-    C = np.asarray(Bu @ BG.T)
+    # B with its columns renumbered to the compliance's DOF order, so that B G B^T is
+    # formed against the whole of G without copying the block on ``used`` (hundreds of
+    # MB on the default ring)
+    pos = comp.pos[fpos[used]]
+    Bu = B[:, used].tocoo()
+    Bc = sp.csr_matrix((Bu.data, (Bu.row, pos[Bu.col])), shape=(B.shape[0], len(comp.dofs)))
+    BG = np.asarray(Bc @ comp.G)  # comp.G is C-ordered: no copy of it here
+    C = np.asarray(Bc @ np.ascontiguousarray(BG.T))
     C = 0.5 * (C + C.T)
     q = allr.g0 + B @ u_a
     b = B @ u_b
@@ -136,6 +141,17 @@ def solve_rows_condensed(
     )
 
 
+def _spd_solve(A: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """A^-1 rhs for the SPD condensed compliance of the active rows (Cholesky); an LU
+    when round-off leaves it indefinite (two rows on one node with parallel normals)."""
+    from scipy.linalg import LinAlgError, cho_factor, cho_solve
+
+    try:
+        return cho_solve(cho_factor(A, lower=True, check_finite=False), rhs, check_finite=False)
+    except LinAlgError:
+        return np.linalg.solve(A, rhs)
+
+
 def _join(a: ContactRows, b: ContactRows) -> ContactRows:
     return ContactRows(
         *(np.concatenate([getattr(a, f), getattr(b, f)]) for f in ContactRows.__dataclass_fields__)
@@ -199,16 +215,29 @@ def bordered_pdas(
         theta = 0.0
         if b is None:
             if len(idx):
-                lam[idx] = np.linalg.solve(C[np.ix_(idx, idx)], -q[idx])
+                lam[idx] = _spd_solve(C[np.ix_(idx, idx)], -q[idx][:, None])[:, 0]
         else:
+            # the bordered system by its Schur complement on theta: with C_AA SPD,
+            # lam = y1 - theta y2 (C_AA y1 = -q_A, C_AA y2 = b_A) and
+            # theta = (b_A^T y1 + rhs_t) / (b_A^T y2 + S); one Cholesky, half the work
+            # of an LU of the indefinite bordered matrix
             k = len(idx)
-            M = np.empty((k + 1, k + 1))
-            M[:k, :k] = C[np.ix_(idx, idx)]
-            M[:k, k] = b[idx]
-            M[k, :k] = b[idx]
-            M[k, k] = -S
-            x = np.linalg.solve(M, np.concatenate([-q[idx], [-rhs_t]]))
-            lam[idx], theta = x[:k], float(x[k])
+            if k:
+                y = _spd_solve(C[np.ix_(idx, idx)], np.column_stack([-q[idx], b[idx]]))
+                den = float(b[idx] @ y[:, 1]) + S
+                num = float(b[idx] @ y[:, 0] + rhs_t)
+            else:
+                den, num = S, float(rhs_t)
+            if not den > 0:
+                if num != 0:
+                    raise ContactError(
+                        "condensed contact: the output rotation is free (no active row turns with it, "
+                        "no cup stiffness) but a torque is asked"
+                    )
+                den = 1.0
+            theta = num / den
+            if k:
+                lam[idx] = y[:, 0] - theta * y[:, 1]
         gap = q + C @ lam + (theta * b if b is not None else 0.0)
         new = act.copy()
         new[uni] = np.where(act[uni], lam[uni] > 0, gap[uni] < -gap_tol)

@@ -11,6 +11,7 @@ each segment (second-order accurate in the node spacing).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -52,6 +53,12 @@ class Segments:
         if self.vertex_normal is not None:
             object.__setattr__(self, "vertex_normal", _readonly(self.vertex_normal))
 
+    @cached_property
+    def midpoint_tree(self) -> tuple[cKDTree, float]:
+        """(KD-tree of the segment midpoints, half the longest segment), built once."""
+        mid = 0.5 * (self.p0 + self.p1)
+        return cKDTree(mid), 0.5 * float(np.max(np.linalg.norm(self.p1 - self.p0, axis=1)))
+
     @property
     def rigid(self) -> bool:
         return bool(np.all(self.nodes < 0))
@@ -65,7 +72,8 @@ class Segments:
         d = p1 - p0
         n = np.column_stack([-d[:, 1], d[:, 0]]) / np.linalg.norm(d, axis=1)[:, None]
         n *= np.sign(np.sum(n * self.normal, axis=1))[:, None]
-        return Segments(p0, p1, n, self.nodes)
+        vn = None if self.vertex_normal is None else node_normals(n, self.nodes)
+        return Segments(p0, p1, n, self.nodes, vn)
 
 
 def rigid_polyline(points: np.ndarray, side: str, *, smooth_normals: bool = False) -> Segments:
@@ -195,8 +203,21 @@ def smooth_outline(
     return R, dev
 
 
-def elastic_boundary(basis, facets: np.ndarray) -> Segments:
-    """Segments of a P2 boundary (facet indices of ``basis.mesh``), normals outward."""
+def node_normals(normal: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """(ns, 2, 2) end normals of elastic segments: at each node the normalised mean of
+    the normals of the segments that share it (a boundary end keeps its own)."""
+    acc = np.zeros((int(nodes.max()) + 1, 2))
+    np.add.at(acc, nodes[:, 0], normal)
+    np.add.at(acc, nodes[:, 1], normal)
+    ln = np.linalg.norm(acc, axis=1)
+    acc[ln > 0] /= ln[ln > 0][:, None]
+    return np.stack([acc[nodes[:, 0]], acc[nodes[:, 1]]], axis=1)
+
+
+def elastic_boundary(basis, facets: np.ndarray, *, smooth_normals: bool = False) -> Segments:
+    """Segments of a P2 boundary (facet indices of ``basis.mesh``), normals outward;
+    ``smooth_normals``: continuous end normals (:func:`node_normals`, kept up to date
+    by :meth:`Segments.moved`), as for :func:`rigid_polyline`."""
     mesh = basis.mesh
     facets = np.asarray(facets)
     v0 = basis.nodal_dofs[0, mesh.facets[0, facets]]
@@ -211,7 +232,7 @@ def elastic_boundary(basis, facets: np.ndarray) -> Segments:
     d = p1 - p0
     n = np.column_stack([d[:, 1], -d[:, 0]]) / np.linalg.norm(d, axis=1)[:, None]
     n *= np.sign(np.sum(n * (0.5 * (p0 + p1) - cen), axis=1))[:, None]
-    return Segments(p0, p1, n, nodes)
+    return Segments(p0, p1, n, nodes, node_normals(n, nodes) if smooth_normals else None)
 
 
 @dataclass(frozen=True)
@@ -241,13 +262,12 @@ def project(master: Segments, points: np.ndarray, k: int = 8) -> Projection:
     With vertex normals n is interpolated between the segment's end normals at c.
     """
     pts = np.atleast_2d(np.asarray(points, float))
-    mid = 0.5 * (master.p0 + master.p1)
-    half_max = 0.5 * float(np.max(np.linalg.norm(master.p1 - master.p0, axis=1)))
-    tree = cKDTree(mid)
+    tree, half_max = master.midpoint_tree  # rigid masters keep theirs across calls
+    n_mid = len(master.p0)
     n_pts = len(pts)
     seg, tt, cc = np.zeros(n_pts, np.int64), np.zeros(n_pts), np.zeros((n_pts, 2))
     todo = np.arange(n_pts)
-    k = min(k, len(mid))
+    k = min(k, n_mid)
     while len(todo):
         dk, cand = tree.query(pts[todo], k=k)
         cand, dk = cand.reshape(len(todo), k), dk.reshape(len(todo), k)
@@ -260,9 +280,9 @@ def project(master: Segments, points: np.ndarray, k: int = 8) -> Projection:
         best = np.argmin(dist, axis=1)
         rows = np.arange(len(todo))
         seg[todo], tt[todo], cc[todo] = cand[rows, best], t[rows, best], c[rows, best]
-        done = (k == len(mid)) | (dk[:, -1] > dist[rows, best] + half_max)
+        done = (k == n_mid) | (dk[:, -1] > dist[rows, best] + half_max)
         todo = todo[~done]
-        k = min(2 * k, len(mid))
+        k = min(2 * k, n_mid)
     n = master.normal[seg]
     if master.vertex_normal is not None:
         vn = master.vertex_normal[seg]

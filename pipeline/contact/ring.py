@@ -401,6 +401,13 @@ def solve_ring_contact(
                 d, _ = cKDTree(x_kin[near]).query(locs_all[:, mn].T)
                 pre.append(mn[d < 2.0 * search + 2.0 * cs_body.seg_mm])
         nodes0 = np.unique(np.concatenate(pre)) if pre else np.zeros(0, np.int64)
+        logger.info(
+            "condensed set: %d bore nodes, %d tooth nodes near the CS (of %d), %d nodes in all",
+            len(pre[0]) if cfg.bore != "prescribed" else 0,
+            int(np.count_nonzero(near)) if cs_master is not None else 0,
+            len(tnodes),
+            len(nodes0),
+        )
         comp = Compliance(Kf, fpos[np.concatenate([2 * nodes0, 2 * nodes0 + 1])], fe_cfg.backend)
         ua_v, ub_v = np.zeros(N_all), np.zeros(N_all)
         ua_v[D_all], ub_v[D_all] = va_all, vb_all
@@ -665,7 +672,7 @@ def _cs_body(cs, fe_cfg, cfg: ContactConfig, node_offset: int):
 
     outer = cfg.cs_outer_radius_mm or cfg.cs_outer_radius_coef * cs.root_radius
     seg = cfg.cs_tooth_size_coef * cs.module_mm
-    ring = mesh_cs_ring(cs, outer, tooth_size_mm=seg)
+    ring = mesh_cs_ring(smoothed_cs(cs)[0], outer, tooth_size_mm=seg)  # the surface the rigid CS uses
     msh = ring.mesh
     msh.points[:, :2] = rotate_polar(msh.points[:, :2], np.pi / cs.z)
     sk = to_skfem(msh)
@@ -679,8 +686,8 @@ def _cs_body(cs, fe_cfg, cfg: ContactConfig, node_offset: int):
     facets = np.concatenate(
         [sk.boundaries[g] for g in ("cs_tip", "cs_flank_drive", "cs_flank_coast", "cs_root")]
     )
-    ms = elastic_boundary(basis, facets)
-    master = Segments(ms.p0, ms.p1, ms.normal, ms.nodes + node_offset)
+    ms = elastic_boundary(basis, facets, smooth_normals=True)
+    master = Segments(ms.p0, ms.p1, ms.normal, ms.nodes + node_offset, ms.vertex_normal)
     n_fs = 2 * node_offset
     K_D = K[dirichlet]
     x_held = basis.doflocs[:, held].T

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
+import weakref
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,6 +81,41 @@ def _project_to_edges(nodes: np.ndarray, pts: np.ndarray):
     return edge[rows, best], t[rows, best], x[rows, best], d[rows, best]
 
 
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_SIZE = 32
+
+
+def _projection(mesh, name: str, facets, v0, v1, pts: np.ndarray):
+    """:func:`_project_to_edges` of ``pts`` onto boundary ``name``, remembered for the
+    last few (mesh, boundary, points): every load case and contact state of one mesh
+    samples the same root points, and the projection costs more than the sampling."""
+    key = (id(mesh), name, pts.shape, hashlib.blake2b(pts.tobytes(), digest_size=16).digest())
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0]() is mesh:
+        _CACHE.move_to_end(key)
+        return hit[1]
+    if isinstance(mesh, MeshTri2):
+        mid = mesh.doflocs[:, mesh.dofs.facet_dofs[0, facets]]
+    else:
+        mid = 0.5 * (mesh.p[:, v0] + mesh.p[:, v1])
+    nodes = np.stack([mesh.p[:, v0], mesh.p[:, v1], mid])  # (3, 2, nf)
+    out = tuple(_readonly(a) for a in _project_to_edges(nodes, pts))
+    try:
+        ref = weakref.ref(mesh)
+    except TypeError:  # a mesh type without weak references: not remembered
+        return out
+    _CACHE[key] = (ref, out)
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return out
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a)
+    a.setflags(write=False)
+    return a
+
+
 def sample_boundary(
     field: StressField, name: str, points_xy: np.ndarray, max_distance_mm: float | None = None
 ) -> BoundarySample:
@@ -106,14 +144,8 @@ def sample_boundary(
     mesh = basis.mesh
     facets = np.asarray(mesh.boundaries[name])
     v0, v1 = mesh.facets[:, facets]
-    if isinstance(mesh, MeshTri2):
-        mid = mesh.doflocs[:, mesh.dofs.facet_dofs[0, facets]]
-    else:
-        mid = 0.5 * (mesh.p[:, v0] + mesh.p[:, v1])
-    nodes = np.stack([mesh.p[:, v0], mesh.p[:, v1], mid])  # (3, 2, nf)
-
     pts = np.atleast_2d(np.asarray(points_xy, dtype=np.float64))
-    local, t, xy, dist = _project_to_edges(nodes, pts)
+    local, t, xy, dist = _projection(mesh, name, facets, v0, v1, pts)
     if max_distance_mm is not None and np.any(dist > max_distance_mm):
         raise ValueError(
             f"{int(np.sum(dist > max_distance_mm))} points farther than {max_distance_mm} mm "

@@ -124,10 +124,11 @@ def test_elastic_cs_stiff_limit_and_equilibrium(teeth, mesh, monkeypatch):
     # surface (the meshed CS tooth surface made rigid, so that only the elasticity
     # differs, not the polyline of the surface): the CS share of the contact compliance
     # drops by 1e4 (measured below 1e-4 of the largest tooth force).  The P2 polyline of
-    # the elastic master has kinks at its nodes, where the node-to-segment pairing of a
-    # few slaves alternates between neighbouring segments (a 2-cycle with force changes
-    # of 1.7e-4 here), so both runs converge to force_rtol 1e-3; 3e-3 of the largest
-    # tooth force allows that and the residual compliance.
+    # the elastic master has kinks at its nodes; with continuous node normals the
+    # pairing still does not settle to force_rtol 1e-4 at no load on this coarse CS
+    # mesh (tried: "not converged in 12 re-linearisations"), so both runs converge to
+    # force_rtol 1e-3; 3e-3 of the largest tooth force allows that and the residual
+    # compliance.
     import pipeline.contact.ring as ring
     from pipeline.contact.master import Segments
 
@@ -136,9 +137,13 @@ def test_elastic_cs_stiff_limit_and_equilibrium(teeth, mesh, monkeypatch):
     cc = ContactConfig(circular_spline="elastic")
     body = ring._cs_body(teeth[1], _fe(M), cc, 0)
     rigid_mesh = Segments(
-        body.master.p0, body.master.p1, body.master.normal, -np.ones_like(body.master.nodes)
+        body.master.p0,
+        body.master.p1,
+        body.master.normal,
+        -np.ones_like(body.master.nodes),
+        body.master.vertex_normal,
     )
-    monkeypatch.setattr(ring, "_cs_master", lambda cs: rigid_mesh)
+    monkeypatch.setattr(ring, "_cs_master", lambda cs: (rigid_mesh, None))
     rigid = _run(teeth, mesh, M, "cam", **kw)
     for se, sr in zip(stiff.steps, rigid.steps, strict=True):
         scale = sr.tooth_force_n.max()
