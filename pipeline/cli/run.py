@@ -264,12 +264,20 @@ def _print_summary(rows: list[dict], out: Path, times: dict | None = None) -> No
             "root stress [MPa]",
             "kin. [MPa]",
             "wind-up [N m/rad]",
+            "fatigue n",
+            "crit. tooth",
         ]
         body = []
         for r in contact_rows:
             if r["contact_status"] != "ok":
-                body.append([r["case"], "FAILED", "", "", "", ""])
+                body.append([r["case"], "FAILED", *[""] * (len(head) - 2)])
                 continue
+            nfc = cell(r, "contact_fatigue_safety", 3)
+            if (
+                r.get("contact_fatigue_safety") is not None
+                and r.get("contact_fatigue_safety_error") is not None
+            ):
+                nfc += f" ± {r['contact_fatigue_safety_error']:.2g}"
             body.append(
                 [
                     r["case"],
@@ -278,10 +286,20 @@ def _print_summary(rows: list[dict], out: Path, times: dict | None = None) -> No
                     cell(r, "contact_max_root_stress_mpa", 4),
                     cell(r, "kinematic_max_root_stress_mpa", 4),
                     cell(r, "contact_windup_mesh_rim_stiffness_n_m_per_rad", 3),
+                    nfc or "-",
+                    (
+                        f"{r['contact_critical_tooth']} ({r['contact_critical_side']})"
+                        if r.get("contact_critical_tooth") is not None
+                        else "-"
+                    ),
                 ]
             )
         for line in format_table(head, body, right=set(range(2, len(head)))):
             print(line)
+        print(
+            "(fatigue n from contact: the worst fixed root point's factor over the ring's cycle; crit. tooth: "
+            "the tooth holding that point's maximum, its root side)"
+        )
         for r in contact_rows:
             if r["contact_status"] != "ok":
                 print(

@@ -81,6 +81,48 @@ MAJOR = np.pi / 2  # math angle of the WG major axis: FS tooth 0 (on +y) sits on
 
 
 @dataclass(frozen=True)
+class RootSamples:
+    """Surface-tangent root stress of every FS tooth at the same root points of each tooth.
+
+    The points are :func:`pipeline.fe.tooth_loads.root_points`: the same outline points
+    (fillet, root land, lower flank of both roots) rotated onto every tooth, so column p
+    names one material point of the tooth's root whatever tooth it is read on; the FE
+    value is read where that point projects onto the mesh boundary
+    (:func:`pipeline.fe.root_sampling.sample_root`).
+
+    Attributes
+    ----------
+    stress_mpa : ndarray, shape (Z, P), MPa
+        Signed surface-tangent stress of tooth j at point p.
+    side : tuple of str, length P
+        ``"drive"`` or ``"coast"`` root of each point.
+    local : ndarray, shape (P,), int
+        Index of the point along its side's root region (sample_root's ``local``).
+    radius_mm : ndarray, shape (P,), mm
+        Radius of the point on tooth 0 (undeformed).
+    offset_mm : ndarray, shape (Z,), mm
+        Per tooth, the largest distance between where its points were read (projected
+        onto its mesh boundary, brought into tooth 0's frame) and where tooth 0's were:
+        how far "the same point" is from the same on the fine and the coarse teeth.
+    """
+
+    stress_mpa: np.ndarray
+    side: tuple[str, ...]
+    local: np.ndarray
+    radius_mm: np.ndarray
+    offset_mm: np.ndarray
+
+    def __post_init__(self) -> None:
+        for k in ("stress_mpa", "local", "radius_mm", "offset_mm"):
+            object.__setattr__(self, k, _readonly(np.asarray(getattr(self, k))))
+        z, n = self.stress_mpa.shape
+        if not (len(self.side) == len(self.local) == len(self.radius_mm) == n and len(self.offset_mm) == z):
+            raise ValueError(
+                "RootSamples: stress_mpa (Z, P), side/local/radius_mm (P,), offset_mm (Z,) disagree"
+            )
+
+
+@dataclass(frozen=True)
 class TorqueStep:
     """One solved torque.  Per FS tooth arrays have shape (Z,); forces in N (whole
     face width), pressures MPa, stresses MPa."""
@@ -102,6 +144,7 @@ class TorqueStep:
     factorizations: int
     seconds: float
     root_stress_mpa: np.ndarray | None = None  # (Z,) max surface-tangent root stress
+    root_samples: RootSamples | None = None  # every tooth at the same root points (fatigue cycle)
     back_solves: int = 0  # right-hand sides solved with the case's factorisation (condensed)
     cs_reaction: dict | None = None  # elastic CS: its outer-boundary reaction against the tooth forces
 
@@ -785,7 +828,8 @@ def _step(
 
 
 def _root_stresses(steps, u_states, basis, geom, E, nu, plane):
-    """Max surface-tangent root stress of every tooth at every torque (P2 recovery)."""
+    """Surface-tangent root stress of every tooth at the same root points, at every torque
+    (P2 recovery): :class:`RootSamples` and its per-tooth maximum ``root_stress_mpa``."""
     from dataclasses import replace
 
     from pipeline.fe.flexspline import Solution
@@ -794,15 +838,56 @@ def _root_stresses(steps, u_states, basis, geom, E, nu, plane):
     from pipeline.fe.stress import stresses_many
 
     fields = stresses_many(basis, u_states, E, nu, plane)
-    out = []
+    z = len(geom.tooth_angles)
+    out, layout = [], None
     for step, u, fld in zip(steps, u_states, fields, strict=True):
         # sample_root samples the cases of ``sol.u``: the contact state is one combined case
         sol = Solution(basis, {COMBINED: u}, {COMBINED: fld}, basis.N * 2, {})
         smp = sample_root(sol, geom)
-        st = np.full(len(geom.tooth_angles), -np.inf)
-        np.maximum.at(st, smp["tooth"].astype(int), smp["combined_st"])
-        out.append(replace(step, root_stress_mpa=_readonly(st)))
+        if layout is None:
+            layout = _root_layout(smp, geom.tooth_angles)
+        rows, side, local, radius, offset = layout
+        table = np.asarray(smp[f"{COMBINED}_st"], float)[rows]  # (Z, P)
+        samples = RootSamples(table, side, local, radius, offset)
+        out.append(replace(step, root_stress_mpa=_readonly(table.max(axis=1)), root_samples=samples))
+    if out:
+        logger.info(
+            "root samples: %d points per tooth on %d teeth, largest point offset from tooth 0's %.3g um",
+            len(layout[1]),
+            z,
+            1e3 * float(np.max(layout[4])),
+        )
     return out
+
+
+def _root_layout(smp: dict, tooth_angles: np.ndarray):
+    """Row indices of ``sample_root``'s table as (Z, P) by (tooth, side, local), the points'
+    side / local / radius, and each tooth's largest offset from tooth 0's points.
+
+    Raises ValueError when a tooth lacks one of tooth 0's points (the teeth must share
+    their root points for a column to be one material point)."""
+    tooth = smp["tooth"].astype(int)
+    keys = list(zip(smp["side"], smp["local"].astype(int), strict=True))
+    z = len(tooth_angles)
+    ref = sorted({k for k, t in zip(keys, tooth, strict=True) if t == 0})
+    col = {k: p for p, k in enumerate(ref)}
+    rows = np.full((z, len(ref)), -1, dtype=int)
+    for r, (k, t) in enumerate(zip(keys, tooth, strict=True)):
+        if k in col:
+            rows[t, col[k]] = r
+    if np.any(rows < 0):
+        bad = sorted(set(np.flatnonzero(np.any(rows < 0, axis=1)).tolist()))
+        raise ValueError(f"root samples: teeth {bad[:5]} lack some of tooth 0's {len(ref)} root points")
+    # each tooth's read points brought into tooth 0's frame: tooth j is tooth 0 turned
+    # clockwise by angle_j - angle_0 (geometry.segment.rotate_polar), so turn it back
+    x, y = smp["x_mm"][rows], smp["y_mm"][rows]
+    a = (np.asarray(tooth_angles, float) - tooth_angles[0])[:, None]
+    c, s = np.cos(a), np.sin(a)
+    xr, yr = c * x - s * y, s * x + c * y
+    offset = np.max(np.hypot(xr - xr[0], yr - yr[0]), axis=1)
+    side = tuple(str(k[0]) for k in ref)
+    local = np.array([k[1] for k in ref], dtype=int)
+    return rows, side, local, np.asarray(smp["r_mm"], float)[rows[0]], offset
 
 
 def _windup(steps, k_cup_nmm: float) -> dict:

@@ -125,6 +125,13 @@ def why(row: dict, rows: list[dict]) -> str:
             f"fatigue set by the {row['critical_side']} root at phi = {row['critical_phi_deg']:.0f}° "
             f"(sigma_a {row['critical_alternating_mpa']:.0f}, sigma_m {row['critical_mean_mpa']:.0f} MPa)"
         )
+    if row.get("contact_critical_tooth") is not None:
+        parts.append(
+            f"contact fatigue set by the {row['contact_critical_side']} root of tooth "
+            f"{row['contact_critical_tooth']} at phi = {row['contact_critical_phi_deg']:.0f}° "
+            f"(sigma_a {row['contact_critical_alternating_mpa']:.0f}, "
+            f"sigma_m {row['contact_critical_mean_mpa']:.0f} MPa)"
+        )
     return "; ".join(parts) + "." if parts else "no numbers to explain it."
 
 

@@ -328,11 +328,23 @@ def comparison_table(run, recs: dict[str, ContactRecord]) -> Table:
                 nfc,
             ]
         )
-    if any(((c.metrics or {}).get("fatigue_contact")) for c in run.ok_cases):
+    critical = []
+    for c in run.ok_cases:
+        fc = (c.metrics or {}).get("fatigue_contact") or {}
+        p, cr = fc.get("critical_point"), fc.get("critical")
+        if p and cr:
+            critical.append(
+                f"{c.name}: {cr['side']} root, r = {num(p['radius_mm'], '.4g')} mm, sigma_max "
+                f"{num(cr['max_mpa'], '.0f')} MPa on tooth {p['tooth_at_max']} (phi {num(p['phi_at_max_deg'], '.1f')}°), "
+                f"sigma_min {num(cr['min_mpa'], '.0f')} MPa on tooth {p['tooth_at_min']} "
+                f"(phi {num(p['phi_at_min_deg'], '.1f')}°)"
+            )
+    if critical:
         t.note(
-            "n fatigue, contact: the contact result keeps each tooth's root maximum only, so the cycle's minimum is "
-            "the smallest per-tooth maximum round the ring, not one material point's: its amplitude is a lower bound "
-            "and the factor an upper bound (unconservative); the kinematic factor follows one point."
+            "n fatigue, contact: the stress cycle of every fixed root point of a tooth (both roots): every tooth "
+            "is identical and the pairing repeats each CS pitch of WG rotation, so one point's largest and "
+            "smallest value over the teeth of the ring are its cycle's; the factor is the worst point's, "
+            "as the kinematic one follows its tracked point. Critical points: " + "; ".join(critical) + "."
         )
     return t
 

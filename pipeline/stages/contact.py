@@ -83,6 +83,11 @@ class ContactStage:
     root_stress_error_basis: str = ""
     seconds: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     dropped: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    #: ``[contact] roi_teeth`` of the solve (which ring teeth are meshed fine; 0: unknown)
+    roi_teeth: int = 0
+    #: relative error of a root stress read on a ``fine`` / ``coarse`` tooth of the ring:
+    #: (value or None, basis), :func:`root_stress_error_mpa` per unit stress
+    root_stress_relative_error: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
 
     @property
     def ok(self) -> bool:
@@ -250,9 +255,19 @@ def analyse_contact(*, cfg, geometry, engagement, stiffness, ring, fe2d) -> Cont
         j = int(np.argmax(st))
         roi = _roi_teeth(geometry.flexspline.z, cc.roi_teeth)
         err, basis = root_stress_error_mpa(fe2d, contact_cfg=cc, stress_mpa=float(st[j]), in_roi=j in roi)
+    rel = {
+        kind: root_stress_error_mpa(fe2d, contact_cfg=cc, stress_mpa=1.0, in_roi=kind == "fine")
+        for kind in ("fine", "coarse")
+    }
     from dataclasses import replace
 
-    return replace(stage, root_stress_error_mpa=err, root_stress_error_basis=basis)
+    return replace(
+        stage,
+        root_stress_error_mpa=err,
+        root_stress_error_basis=basis,
+        roi_teeth=cc.roi_teeth,
+        root_stress_relative_error=MappingProxyType(rel),
+    )
 
 
 def _roi_teeth(z: int, roi_teeth: int) -> set[int]:
@@ -378,6 +393,7 @@ def contact_summary(stage: ContactStage) -> dict:
             "solver": r.timings.get("solver", "factorize"),
             "timings_s": {k: v for k, v in r.timings.items() if k.endswith("_s")},
             "steps": steps,
+            "root_points": _root_points_summary(stage),
             "rated": rated,
             "rated_missing_reason": None
             if rated is not None
@@ -400,6 +416,32 @@ def contact_summary(stage: ContactStage) -> dict:
         }
     )
     return out
+
+
+def _root_points_summary(stage: ContactStage) -> dict | None:
+    """The fixed root points the fatigue cycle follows: how many, and how far the points read
+    on the fine and on the coarse teeth lie from tooth 0's (each in its tooth's frame)."""
+    rs = next((s.root_samples for s in stage.result.steps if s.root_samples is not None), None)
+    if rs is None:
+        return None
+    z = len(stage.result.phi_deg)
+    roi = _roi_teeth(z, stage.roi_teeth) if stage.roi_teeth else set(range(z))
+    off = np.asarray(rs.offset_mm, float)
+    fine = [j for j in range(z) if j in roi]
+    coarse = [j for j in range(z) if j not in roi]
+    return {
+        "per_tooth": len(rs.side),
+        "drive": int(sum(1 for x in rs.side if x == "drive")),
+        "coast": int(sum(1 for x in rs.side if x == "coast")),
+        "radius_range_mm": [float(np.min(rs.radius_mm)), float(np.max(rs.radius_mm))],
+        "max_offset_fine_mm": float(off[fine].max()) if fine else None,
+        "max_offset_coarse_mm": float(off[coarse].max()) if coarse else None,
+        "definition": (
+            "the same outline points on every tooth (fillet, root land and lower flank of both roots); "
+            "offset: largest distance between where a tooth's points were read on its mesh boundary "
+            "and where tooth 0's were, in the tooth's own frame"
+        ),
+    }
 
 
 def contact_columns(stage: ContactStage) -> dict:
@@ -432,16 +474,28 @@ def contact_columns(stage: ContactStage) -> dict:
     return cols
 
 
+#: What the contact fatigue cycle assumes (the report and ``metrics.json`` carry it).
+CYCLE_SYMMETRY = (
+    "Every FS tooth is identical and the pairing repeats after the wave generator turns one CS pitch "
+    "(each FS tooth then sits where its neighbour was; rigid CS with Z_c = Z_f + 2, quasi-static, load "
+    "direction fixed), so over a revolution a given tooth takes the states that the teeth of the ring hold "
+    "at the one solved WG position, sampled once per tooth pitch: the largest and smallest stress of one "
+    "root point over the ring are its cycle's sigma_max and sigma_min (a peak between two teeth's "
+    "positions is not seen)"
+)
+
+
 def contact_tooth_cycles(stage: ContactStage, *, peak_torque_nm: float) -> dict | None:
     """Load states for the fatigue verdict from contact (:class:`pipeline.fatigue.verdict.ToothCycles`).
 
-    Each state is one point: the largest root stress of any tooth at that torque (max over
-    the ring) and the smallest per-tooth root maximum (min over the ring).  ``no_load`` is
-    torque 0, ``rated`` the rated torque, ``peak`` the smallest solved torque >=
-    ``peak_torque_nm`` (left out when none is solved; yield is then judged at the rated
-    state).  The per-tooth root maximum is all the contact result keeps, so the minimum is
-    that of the per-tooth maxima, not of one material point: the amplitude is a lower bound
-    of the tracked point's (unconservative); the report says so.  None without a rated step.
+    One point per fixed root point of a tooth (both roots; ``TorqueStep.root_samples``):
+    by :data:`CYCLE_SYMMETRY` the stress that point shows on tooth j at the solved WG
+    position is what one tooth sees at phi_j, so its sigma_max / sigma_min are the max and
+    min of its column over the ring.  ``tooth`` / ``phi_at_max_deg`` name the ring tooth
+    holding the maximum at the solved position and its angle from the major axis.
+    ``no_load`` is torque 0, ``rated`` the rated torque, ``peak`` the smallest solved
+    torque >= ``peak_torque_nm`` (left out when none is solved; yield is then judged at
+    the rated state).  None without a rated step.
     """
     from pipeline.fatigue.verdict import ToothCycles
 
@@ -451,15 +505,11 @@ def contact_tooth_cycles(stage: ContactStage, *, peak_torque_nm: float) -> dict 
     phi = np.asarray(r.phi_deg, float)
 
     def state(s) -> ToothCycles:
-        st = np.asarray(s.root_stress_mpa, float)
-        k = int(np.argmax(st))
-        return ToothCycles(
-            np.array([st.max()]),
-            np.array([st.min()]),
-            np.array([k]),
-            ("max of both roots",),
-            np.array([phi[k]]),
-        )
+        if s.root_samples is None:
+            raise ValueError(f"contact step at {s.torque_nm:g} N m has no root samples")
+        table = np.asarray(s.root_samples.stress_mpa, float)  # (Z, P)
+        k = np.argmax(table, axis=0)
+        return ToothCycles(table.max(axis=0), table.min(axis=0), k, s.root_samples.side, phi[k])
 
     out = {"rated": state(r.steps[stage.rated_index()])}
     i0 = step_index(r, 0.0)
@@ -469,3 +519,35 @@ def contact_tooth_cycles(stage: ContactStage, *, peak_torque_nm: float) -> dict 
     if above:
         out["peak"] = state(min(above, key=lambda s: s.torque_nm))
     return out
+
+
+def contact_cycle_point(stage: ContactStage, index: int) -> dict:
+    """Where root point ``index`` of the contact cycle sits and which teeth hold its extremes
+    at the rated torque: side, local index, radius, tooth and angle of the max and of the min,
+    and whether those teeth are fine (region of interest) or coarse in the ring mesh."""
+    r = stage.result
+    s = r.steps[stage.rated_index()]
+    rs = s.root_samples
+    col = np.asarray(rs.stress_mpa, float)[:, index]
+    jmax, jmin = int(np.argmax(col)), int(np.argmin(col))
+    z = len(r.phi_deg)
+    roi = _roi_teeth(z, stage.roi_teeth) if stage.roi_teeth else set()
+    return {
+        "side": rs.side[index],
+        "local": int(rs.local[index]),
+        "radius_mm": float(rs.radius_mm[index]),
+        "tooth_at_max": jmax,
+        "phi_at_max_deg": float(r.phi_deg[jmax]),
+        "tooth_at_min": jmin,
+        "phi_at_min_deg": float(r.phi_deg[jmin]),
+        "max_mesh": "fine" if jmax in roi else "coarse",
+        "min_mesh": "fine" if jmin in roi else "coarse",
+    }
+
+
+def per_tooth_max_cycle(step) -> tuple[float, float]:
+    """(max, min) over the ring of each tooth's root maximum: the cycle the contact verdict
+    used before it followed fixed points (a lower bound of the amplitude at the point of the
+    ring's maximum, kept to show the difference)."""
+    st = np.asarray(step.root_stress_mpa, float)
+    return float(st.max()), float(st.min())

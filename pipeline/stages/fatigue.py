@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from pipeline.fatigue.stage import case_verdict, mesh_angle_warnings
 from pipeline.stages.fe2d import DISPLACEMENT_ORDER_BOUNDS, FEResult, richardson
 from pipeline.stages.geometry import CaseGeometry, flank_pressure_angle_deg
@@ -72,19 +74,45 @@ def paper_ratio(g: CaseGeometry) -> dict:
 
 CONTACT_BASIS = (
     "fatigue at the rated torque, yield at the peak torque (the smallest solved contact torque >= it, "
-    "else the rated one); stresses: the contact solution's largest surface-tangent root stress of any "
-    "tooth (max) and the smallest per-tooth root maximum round the ring (min), FE notch stress used in "
-    "full. The contact result keeps only each tooth's root maximum, so the minimum is not that of one "
-    "material point: the amplitude is a lower bound of the tracked point's and the factor an upper "
-    "bound (unconservative) - read it beside the kinematic verdict, which follows one point"
+    "else the rated one); stresses: the contact solution's surface-tangent stress at fixed root points of "
+    "each tooth (both roots), FE notch stress used in full; per point, sigma_max and sigma_min are its "
+    "largest and smallest value over the teeth of the ring (one WG position stands for a revolution, "
+    "see cycle_symmetry); the verdict is the point with the lowest factor"
 )
 
 
+def _relative_error(contact, point: dict) -> tuple[float | None, str]:
+    """The root stress's relative error at the critical point: the coarse teeth's when its
+    max or min is read on a coarse tooth of the ring, else the fine teeth's."""
+    rel = contact.root_stress_relative_error
+    kinds = {point["max_mesh"], point["min_mesh"]}
+    if not rel:
+        return None, "no error estimate"
+    vals = [rel[k] for k in sorted(kinds)]
+    if any(v[0] is None for v in vals):
+        return None, "; ".join(v[1] for v in vals if v[0] is None)
+    k = max(vals, key=lambda v: v[0])
+    return float(k[0]), k[1]
+
+
+def _at_point(state: dict, i: int) -> dict:
+    """One load state of :meth:`Verdict.as_dict` reduced to point ``i`` (plain scalars)."""
+    return {
+        k: ({c: vals[i] for c, vals in v.items()} if isinstance(v, dict) else v[i]) for k, v in state.items()
+    }
+
+
 def contact_verdict(*, kinematic_verdict: dict, contact, fatigue_cfg) -> dict | None:
-    """The kinematic verdict's criteria and strengths applied to the contact stress cycle
-    (:func:`pipeline.stages.contact.contact_tooth_cycles`); None without a rated contact step."""
-    from pipeline.fatigue.verdict import Strength, assess
-    from pipeline.stages.contact import contact_tooth_cycles
+    """The kinematic verdict's criteria and strengths applied to the contact stress cycle at
+    every fixed root point (:func:`pipeline.stages.contact.contact_tooth_cycles`); the worst
+    point is the verdict.  None without a rated contact step."""
+    from pipeline.fatigue.verdict import Strength, ToothCycles, assess
+    from pipeline.stages.contact import (
+        CYCLE_SYMMETRY,
+        contact_cycle_point,
+        contact_tooth_cycles,
+        per_tooth_max_cycle,
+    )
 
     if contact is None:
         return None
@@ -92,35 +120,60 @@ def contact_verdict(*, kinematic_verdict: dict, contact, fatigue_cfg) -> dict | 
     cycles = contact_tooth_cycles(contact, peak_torque_nm=peak)
     if cycles is None:
         return None
-    rated = float(cycles["rated"].max_mpa[0])
-    err = contact.root_stress_error_mpa
-    rel = (err / abs(rated)) if err is not None and rated else 0.0
     mat = kinematic_verdict["material"]
-    v = assess(
-        cycles,
-        Strength(
-            kinematic_verdict["endurance_limit_mpa"], mat["ultimate_strength_mpa"], mat["yield_strength_mpa"]
-        ),
-        criterion=fatigue_cfg.criterion,
-        life_hours=fatigue_cfg.life_hours,
-        input_speed_rpm=fatigue_cfg.input_speed_rpm,
-        relative_error=rel,
+    strength = Strength(
+        kinematic_verdict["endurance_limit_mpa"], mat["ultimate_strength_mpa"], mat["yield_strength_mpa"]
     )
+    kw = {
+        "criterion": fatigue_cfg.criterion,
+        "life_hours": fatigue_cfg.life_hours,
+        "input_speed_rpm": fatigue_cfg.input_speed_rpm,
+    }
+    # the critical point does not depend on the error; its error depends on where it was read
+    point = contact_cycle_point(contact, assess(cycles, strength, **kw).critical_index)
+    rel, rel_basis = _relative_error(contact, point)
+    v = assess(cycles, strength, relative_error=rel or 0.0, **kw)
     peak_solved = None
     if "peak" in cycles:
         peak_solved = min(
             s.torque_nm for s in contact.result.steps if s.torque_nm >= peak - 1e-9 * max(1.0, peak)
         )
+    # the per-tooth-maximum cycle the verdict used before following fixed points, beside it
+    hi, lo = per_tooth_max_cycle(contact.result.steps[contact.rated_index()])
+    old = assess({"rated": ToothCycles([hi], [lo], [0], ("any",), [0.0])}, strength, **kw)
+    rated = cycles["rated"]
+    at_max = int(np.argmax(rated.max_mpa))  # the point holding the ring's largest root stress
     out = v.as_dict()
-    if err is None:  # no error estimate of the stress: no error of the factor either (not ranked)
+    # every state at the critical point only: the ring has hundreds of root points (both
+    # roots of every tooth's fillet, land and lower flank), too many for metrics.json
+    i = v.critical_index
+    out["states"] = {k: _at_point(d, i) for k, d in out["states"].items()}
+    out["points"] = len(cycles["rated"].max_mpa)
+    if rel is None:  # no error estimate of the stress: no error of the factor either (not ranked)
         out["fatigue_safety_error"] = None
     return {
         **out,
         "status": "ok",
         "basis": CONTACT_BASIS,
+        "cycle_symmetry": CYCLE_SYMMETRY,
+        "critical_point": point,
         "stress_relative_error": rel,
-        "stress_error_basis": contact.root_stress_error_basis,
+        "stress_error_basis": rel_basis,
         "peak_torque_solved_nm": peak_solved,
+        "per_tooth_maximum_cycle": {
+            "max_mpa": hi,
+            "min_mpa": lo,
+            "alternating_mpa": float(old.states["rated"].alternating_mpa[0]),
+            "fatigue_safety": old.fatigue_safety,
+            "fixed_point_alternating_at_ring_max_mpa": float(v.states["rated"].alternating_mpa[at_max]),
+            "fixed_point_fatigue_safety_at_ring_max": float(
+                v.states["rated"].fatigue[fatigue_cfg.criterion][at_max]
+            ),
+            "definition": (
+                "max and min over the ring of each tooth's root maximum (not one material point): "
+                "its amplitude is a lower bound of the fixed point's at the ring's maximum"
+            ),
+        },
     }
 
 

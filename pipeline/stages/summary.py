@@ -215,6 +215,11 @@ def summary_row(result: CaseResult, *, stage_times_s: dict, wall_time_total_s: f
             row["contact_fatigue_safety"] = cv["fatigue_safety"]
             row["contact_fatigue_safety_error"] = cv["fatigue_safety_error"]
             row["contact_yield_safety"] = cv["yield_safety"]
+            row["contact_critical_tooth"] = cv["critical"]["tooth"]
+            row["contact_critical_side"] = cv["critical"]["side"]
+            row["contact_critical_phi_deg"] = cv["critical"]["phi_deg"]
+            row["contact_critical_alternating_mpa"] = cv["critical"]["alternating_mpa"]
+            row["contact_critical_mean_mpa"] = cv["critical"]["mean_mpa"]
     if result.fe3d is not None:
         if result.fe3d.error is not None:
             row["fe3d_error"] = result.fe3d.error

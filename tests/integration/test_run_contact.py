@@ -146,3 +146,36 @@ def test_report_contact_section_shows_the_contact_json_numbers(run_dir):
         assert num(s["max_root_stress_mpa"], ".0f") in steps
     for fid in ("fig-contact-load", "fig-contact-per-torque", "fig-contact-teeth", "fig-contact-windup"):
         assert f'id="{fid}"' in html, fid
+
+
+def test_contact_fatigue_follows_fixed_root_points(run_dir):
+    """The contact verdict reads one material point per column of the ring's root table:
+    the point holding the ring's largest root stress has an amplitude at least the per-tooth-
+    maximum cycle's (its min over the ring cannot exceed the smallest per-tooth maximum), so
+    the worst point's factor is at most that cycle's (Goodman, S_e < S_u)."""
+    metrics = _json(run_dir / "ctc" / "metrics.json")
+    fc, contact = metrics["fatigue_contact"], metrics["contact"]
+    with (run_dir / "ctc" / "contact" / "contact_teeth.csv").open() as fh:
+        rows = [r for r in csv.DictReader(fh) if float(r["torque_nm"]) == 20.0]
+    per_tooth = np.array([float(r["root_stress_mpa"]) for r in rows])
+    old = fc["per_tooth_maximum_cycle"]
+    # the old cycle, rebuilt from the per-tooth CSV (10 significant digits)
+    assert old["max_mpa"] == pytest.approx(per_tooth.max(), rel=1e-9)
+    assert old["min_mpa"] == pytest.approx(per_tooth.min(), rel=1e-9)
+    assert old["alternating_mpa"] == pytest.approx(0.5 * (per_tooth.max() - per_tooth.min()), rel=1e-9)
+    assert old["fixed_point_alternating_at_ring_max_mpa"] >= old["alternating_mpa"] - 1e-9
+    assert fc["fatigue_safety"] <= old["fixed_point_fatigue_safety_at_ring_max"] <= old["fatigue_safety"]
+    crit, point = fc["critical"], fc["critical_point"]
+    assert crit["side"] == point["side"] and crit["tooth"] == point["tooth_at_max"]
+    assert crit["max_mpa"] <= per_tooth.max() + 1e-9  # a point's max is one of the ring's values
+    assert crit["max_mpa"] - crit["min_mpa"] == pytest.approx(2 * crit["alternating_mpa"], rel=1e-12)
+    # the same points on fine and coarse teeth: read within 1 µm of tooth 0's (the mesh's
+    # root elements are 10 µm and more: floor_coef 0.01 x m 1 mm)
+    rp = contact["root_points"]
+    assert rp["drive"] == rp["coast"] > 0
+    assert rp["max_offset_fine_mm"] < 1e-3 and rp["max_offset_coarse_mm"] < 1e-3
+    row = _json(run_dir / "summary.json")["cases"][0]
+    assert row["contact_fatigue_safety"] == fc["fatigue_safety"]
+    assert (row["contact_critical_tooth"], row["contact_critical_side"]) == (crit["tooth"], crit["side"])
+    html = (run_dir / "report.html").read_text(encoding="utf-8")
+    assert "upper bound" not in html and f"on tooth {point['tooth_at_min']}" in html

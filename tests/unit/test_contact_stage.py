@@ -1,6 +1,6 @@
 """The contact stage's reductions on a hand-made contact result: rated-torque numbers,
-wind-up secants, the fatigue load states, and what happens when the rated torque was
-not solved or the solve failed."""
+wind-up secants, the fatigue load states at fixed root points, and what happens when the
+rated torque was not solved or the solve failed."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from types import MappingProxyType
 import numpy as np
 import pytest
 
-from pipeline.contact.ring import RingContactResult, TorqueStep
+from pipeline.contact.ring import RingContactResult, RootSamples, TorqueStep
 from pipeline.stages.contact import (
     ContactStage,
     contact_columns,
@@ -42,7 +42,14 @@ def _step(T, rot, scale):
         factorizations=4,
         seconds=0.1,
         root_stress_mpa=st,
+        # two root points per tooth: the drive one carries the per-tooth maximum
+        root_samples=_samples(np.column_stack([st, st - 5.0])),
     )
+
+
+def _samples(table):
+    z = table.shape[0]
+    return RootSamples(table, ("drive", "coast"), np.array([0, 0]), np.array([10.0, 10.0]), np.zeros(z))
 
 
 def _result(torques=(0.0, 5.0, 10.0, 20.0)):
@@ -93,12 +100,83 @@ def test_rated_numbers_and_windup_secant():
 def test_fatigue_states_from_contact():
     stage = ContactStage(_result(), 10.0, KIN)
     cyc = contact_tooth_cycles(stage, peak_torque_nm=15.0)
-    # rated: max over the ring of the per-tooth root maxima, min over the ring of them
+    # rated (scale 2): the drive point's column 100 + 2 * (50 .. -40) over the ring
+    assert cyc["rated"].side == ("drive", "coast")
     assert cyc["rated"].max_mpa[0] == pytest.approx(200.0) and cyc["rated"].min_mpa[0] == pytest.approx(20.0)
+    assert cyc["rated"].max_mpa[1] == pytest.approx(195.0) and cyc["rated"].min_mpa[1] == pytest.approx(15.0)
+    assert cyc["rated"].tooth.tolist() == [0, 0]
     assert cyc["no_load"].max_mpa[0] == pytest.approx(150.0)
     # peak: the smallest solved torque at or above the peak torque (20 for 15)
     assert cyc["peak"].max_mpa[0] == pytest.approx(100 + 3 * 50)
     assert "peak" not in contact_tooth_cycles(stage, peak_torque_nm=25.0)
+
+
+# Hand-made root table (Z 8, one drive and one coast point per tooth) where the two
+# cycle definitions differ.  Drive point A over the teeth, coast point B:
+A = np.array([200.0, 150.0, 50.0, -20.0, 190.0, 140.0, 40.0, -30.0])
+B = np.array([100.0, 180.0, 120.0, 60.0, 90.0, 170.0, 110.0, 50.0])
+
+
+def _hand_stage():
+    from dataclasses import replace
+
+    res = _result((0.0, 10.0, 20.0))
+    table = np.column_stack([A, B])
+    steps = tuple(
+        replace(s, root_stress_mpa=table.max(axis=1) * f, root_samples=_samples(table * f))
+        for s, f in zip(res.steps, (0.5, 1.0, 2.0), strict=True)
+    )
+    return ContactStage(
+        replace(res, steps=steps),
+        10.0,
+        KIN,
+        roi_teeth=1,  # fine teeth 0 and 4 (both major-axis lobes), the rest coarse
+        root_stress_relative_error=MappingProxyType({"fine": (0.01, "fine"), "coarse": (0.03, "coarse")}),
+    )
+
+
+def test_contact_verdict_follows_fixed_points_not_per_tooth_maxima():
+    from pipeline.fatigue.config import FatigueConfig
+    from pipeline.stages.fatigue import contact_verdict
+
+    kin = {
+        "peak_torque_nm": 20.0,
+        "material": {"ultimate_strength_mpa": 1000.0, "yield_strength_mpa": 800.0},
+        "endurance_limit_mpa": 100.0,
+    }
+    v = contact_verdict(kinematic_verdict=kin, contact=_hand_stage(), fatigue_cfg=FatigueConfig())
+    # Goodman n = 1 / (sa / Se + sm / Su), Se 100, Su 1000 MPa.
+    # Point A: max 200 (tooth 0), min -30 (tooth 7): sa 115, sm 85, n = 1 / 1.235 = 0.80972
+    # Point B: max 180 (tooth 1), min 50 (tooth 7): sa 65, sm 115, n = 1 / 0.765 = 1.30719
+    # Per-tooth maxima [200 180 120 60 190 170 110 50]: max 200, min 50: sa 75, sm 125,
+    # n = 1 / 0.875 = 1.14286 (the old, unconservative reading)
+    assert v["fatigue_safety"] == pytest.approx(1 / 1.235, rel=1e-12)
+    assert v["points"] == 2 and v["states"]["rated"]["fatigue_safety"]["goodman"] == v["fatigue_safety"]
+    assert v["states"]["no_load"]["max_mpa"] == 100.0  # the same point (A) at no load: the table x 0.5
+    from pipeline.fatigue.verdict import Strength, assess
+
+    every = assess(contact_tooth_cycles(_hand_stage(), peak_torque_nm=20.0), Strength(100.0, 1000.0, 800.0))
+    assert every.states["rated"].fatigue["goodman"] == pytest.approx([1 / 1.235, 1 / 0.765], rel=1e-12)
+    old = v["per_tooth_maximum_cycle"]
+    assert (old["max_mpa"], old["min_mpa"], old["alternating_mpa"]) == (200.0, 50.0, 75.0)
+    assert old["fatigue_safety"] == pytest.approx(1 / 0.875, rel=1e-12)
+    crit, point = v["critical"], v["critical_point"]
+    assert (crit["tooth"], crit["side"], crit["phi_deg"]) == (0, "drive", 0.0)
+    assert (crit["max_mpa"], crit["min_mpa"], crit["alternating_mpa"], crit["mean_mpa"]) == (
+        200,
+        -30,
+        115,
+        85,
+    )
+    assert (point["tooth_at_min"], point["phi_at_min_deg"]) == (7, pytest.approx(45.0))
+    assert (point["max_mesh"], point["min_mesh"]) == ("fine", "coarse")
+    # the min is read on a coarse tooth: the coarse error 3 %; da = 0.03 sa, dm = 0.03 sm
+    assert v["stress_relative_error"] == 0.03
+    n_lo = 1 / (1.03 * 115 / 100 + 1.03 * 85 / 1000)
+    n_hi = 1 / (0.97 * 115 / 100 + 0.97 * 85 / 1000)
+    assert v["fatigue_safety_error"] == pytest.approx(0.5 * (n_hi - n_lo), rel=1e-12)
+    # yield at the peak torque (20 N m, the table x 2): largest |stress| 400 MPa, 800 / 400
+    assert v["yield_safety"] == pytest.approx(2.0, rel=1e-12) and v["peak_torque_solved_nm"] == 20.0
 
 
 def test_rated_torque_not_solved_and_failed_solve():
