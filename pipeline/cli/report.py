@@ -17,9 +17,11 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.cli.progress import ConsoleProgress, interactive
     from pipeline.report import build_report
 
     t0 = time.perf_counter()
-    out = build_report(args.folder)
+    progress = ConsoleProgress(start_epoch_s=time.time(), show=interactive())
+    out = build_report(args.folder, progress=lambda s: progress("report", s))
     print(f"report: {out} ({out.stat().st_size / 1e6:.1f} MB, {time.perf_counter() - t0:.1f} s)")
     return 0

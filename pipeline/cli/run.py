@@ -158,7 +158,7 @@ def run(args: argparse.Namespace) -> int:
         progress("all", "report")
         t_rep = time.perf_counter()
         try:
-            build_report(out)
+            build_report(out, progress=lambda s: progress("all", f"report: {s}"))
         except Exception as exc:  # the results stand; `report DIR` can rebuild it later
             manifest["report_error"] = f"{type(exc).__name__}: {exc}"
             logging.getLogger("pipeline.run").exception("report failed")

@@ -99,14 +99,17 @@ MATERIALS: dict[str, Material] = {
         _steel(
             "AISI4340",
             "AISI 4340",
-            "oil quenched, tempered 540 C (1000 F)",
-            "Shigley's Mechanical Engineering Design, Table A-21 (from the ASM Metals Reference Book): "
-            "S_ut = 1172, S_y = 1076 MPa",
-            1172.0,
-            1076.0,
-            verification="NOT verified: no stored copy of Shigley Table A-21's 4340 rows was found (a stored "
-            "producer's sheet, metalmartusa.com, gives 1200 / 1124 MPa for 1 in. round tempered 1000 F, so the "
-            "entry is of the right order but unconfirmed)",
+            "oil quenched from 845 C (1550 F), tempered 540 C (1000 F); 2 in. (51 mm) round",
+            "bar stockists' tables of average properties (Summit Steel, Haskins Steel): 2 in. round, oil "
+            "quenched 1550 F, tempered 1000 F: tensile 175-190 ksi, yield 155-170 ksi; the lower ends used, "
+            "S_ut = 1207, S_y = 1069 MPa (typical ranges, not a standard's guaranteed minimum)",
+            1207.0,
+            1069.0,
+            verification="verified: 1207 / 1069 MPa = 175 / 155 ksi, the lower ends of the 2 in. round OQ 1550 F, "
+            "T 1000 F ranges in summitsteel.com/mechanical-properties/alloy-steel/ and "
+            "haskinssteelinc.com/product.php?id=1&pid=64&subpage=2 (the same table; both say the figures are "
+            "not guaranteed); metalmartusa.com/catalog.asp?id=165 gives 174 / 163 ksi for a 1 in. round at "
+            "the same temper. Shigley Table A-21's 1172 / 1076 MPa, used before, was not read",
         ),
         _steel(
             "42CrMo4",

@@ -209,14 +209,17 @@ def _cycle_notes(run: RunData) -> list[str]:
     return out
 
 
-def context(run: RunData, pictures: dict, pictures_3d: dict | None = None) -> dict:
+def context(run: RunData, pictures: dict, pictures_3d: dict | None = None, *, progress=None) -> dict:
     """Everything the template shows, as plain values, tables and base64 images.
 
     ``pictures`` and ``pictures_3d`` are :func:`pipeline.report.pictures.render_pictures`
     and :func:`pipeline.report.pictures3d.render_pictures_3d` (None: no 3D segment).  In a
     3D-only run (:attr:`pipeline.report.data.RunData.two_d` false) the 2D parts are left
-    empty and the findings are about the 3D results.
+    empty and the findings are about the 3D results.  ``progress(text)`` (optional) hears
+    each part as it starts (:data:`CONTEXT_PARTS`).
     """
+    say = progress or (lambda _s: None)
+    say(CONTEXT_PARTS[0])
     fe = run.config.get("fe", {})
     failed = [
         {"case": c.name, "error": c.row.get("error", "no error message")} for c in run.cases if not c.ok
@@ -268,10 +271,24 @@ def context(run: RunData, pictures: dict, pictures_3d: dict | None = None) -> di
         "thin_ring_comment": THIN_RING_COMMENT,
         "references": references([c.family for c in run.cases]),
     }
+    if two_d:
+        say(CONTEXT_PARTS[1])
     out.update(_context_2d(run, pictures, clims) if two_d else _CONTEXT_2D_ABSENT)
+    say(CONTEXT_PARTS[2])
     out.update(verdict.verdict_context(run))
+    say(CONTEXT_PARTS[3])
     out.update(contact.contact_context(run))
     return out
+
+
+#: The parts of :func:`context` in the order ``progress`` hears them (the 2D one only
+#: when the run has 2D results).
+CONTEXT_PARTS = (
+    "inputs, geometry, engagement",
+    "2D results: root stress, ring cycle, convergence, validation",
+    "fatigue verdict and ranking",
+    "load sharing from contact",
+)
 
 
 def _status(manifest: dict) -> str:
@@ -349,13 +366,17 @@ def _environment() -> jinja2.Environment:
     )
 
 
-def build_report(folder: str | Path) -> Path:
+def build_report(folder: str | Path, *, progress=None) -> Path:
     """Build ``<folder>/report.html`` from a finished results folder.
 
     Parameters
     ----------
     folder : path
         A folder written by ``run`` (``summary.json``, case folders ...).
+    progress : callable, optional
+        ``progress(text)`` hears each part of the build as it starts: "reading results",
+        "stress pictures", "3D stress pictures" (with a 3D segment), the parts of
+        :func:`context` (:data:`CONTEXT_PARTS`) and "writing html".
 
     Returns
     -------
@@ -369,19 +390,25 @@ def build_report(folder: str | Path) -> Path:
     pipeline.errors.OutputError
         The report cannot be written.
     """
+    say = progress or (lambda _s: None)
     t0 = time.perf_counter()
+    say("reading results")
     run = read_run(folder)
+    if run.two_d:
+        say("stress pictures")
     pictures = render_pictures(run) if run.two_d else {"clim": {}, "items": [], "notes": []}
     t_pictures = time.perf_counter() - t0
     pictures_3d, extra = None, ""
     if threed.has_3d(run):
+        say("3D stress pictures")
         t1 = time.perf_counter()
         pictures_3d = render_pictures_3d(run)
         t_3d = time.perf_counter() - t1
         extra = f", 3D pictures {t_3d:.1f} s"
         logger.info("3D stress pictures rendered in %.1f s", t_3d)
-    ctx = context(run, pictures, pictures_3d)
+    ctx = context(run, pictures, pictures_3d, progress=say)
     ctx["build_time"] = f"{time.perf_counter() - t0:.1f} s (stress pictures {t_pictures:.1f} s{extra})"
+    say("writing html")
     html = _environment().get_template("report.html.j2").render(**ctx)
     total = time.perf_counter() - t0
     out = run.folder / "report.html"

@@ -50,7 +50,9 @@ FORMULA_REFERENCES = (
         (
             "R. G. Budynas, J. K. Nisbett, Shigley's Mechanical Engineering Design, 10th ed., ch. 6: endurance "
             "limit estimate (eq. 6-8), Marin factors (eqs. 6-18 to 6-29, Tables 6-2, 6-5), modified Goodman, "
-            "Gerber, ASME-elliptic and Langer lines (Table 6-7); Table A-21 (AISI 4340)",
+            "Gerber, ASME-elliptic and Langer lines (Table 6-7)",
+            "AISI 4340: Summit Steel, Average Physical Properties of Alloy Steel "
+            "(summitsteel.com/mechanical-properties/alloy-steel/), 2 in. round OQ 1550 F, T 1000 F",
             "GB/T 3077-2015 Alloy structure steels (40CrNiMoA); JIS G 4053:2016 (SNCM439); EN ISO 683-2:2018 "
             "(42CrMo4 +QT); ASTM A564/A564M (17-4 PH, H1025)",
             "Seed paper's contact ratio C_r = (L_a + L_i + L_b) / p_b, evaluated as in docs/theory.md section 7",

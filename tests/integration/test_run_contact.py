@@ -179,3 +179,15 @@ def test_contact_fatigue_follows_fixed_root_points(run_dir):
     assert (row["contact_critical_tooth"], row["contact_critical_side"]) == (crit["tooth"], crit["side"])
     html = (run_dir / "report.html").read_text(encoding="utf-8")
     assert "upper bound" not in html and f"on tooth {point['tooth_at_min']}" in html
+
+
+def test_report_build_shows_its_parts_in_the_progress(run_dir):
+    """The report is not one silent stage: its parts go to the progress display (and the
+    run log, which always has the progress lines), in build order."""
+    from pipeline.report.build import CONTEXT_PARTS
+
+    log = (run_dir / "run.log").read_text(encoding="utf-8")
+    parts = ["reading results", "stress pictures", *CONTEXT_PARTS, "writing html"]
+    at = [log.find(f"all: report: {p}") for p in parts]
+    assert all(i >= 0 for i in at), dict(zip(parts, at, strict=True))
+    assert at == sorted(at)

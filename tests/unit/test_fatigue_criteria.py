@@ -101,9 +101,10 @@ def test_endurance_estimate_and_table():
 def test_material_strengths_say_whether_they_were_checked():
     # issue 14: strengths written from the standards as remembered are marked as such.
     # Checked against stored copies (materials.py gives where): 40CrNiMoA, SNCM439,
-    # 42CrMo4; not found: AISI 4340 (Shigley A-21 row), 17-4PH H1025 (strength rows).
+    # 42CrMo4, AISI 4340 (stockists' 2 in. round table); not found: 17-4PH H1025
+    # (the stored AMS 5622 / ASTM A564 pages stop before their strength rows).
     status = {k: m.verified for k, m in MATERIALS.items()}
-    assert status == {"40CrNiMoA": True, "SNCM439": True, "AISI4340": False, "42CrMo4": True, "17-4PH": False}
+    assert status == {"40CrNiMoA": True, "SNCM439": True, "AISI4340": True, "42CrMo4": True, "17-4PH": False}
     for m in MATERIALS.values():
         assert m.verification.startswith(("verified: ", "NOT verified: ")), m.key
         if m.verified:  # the checked values are the ones the note quotes
