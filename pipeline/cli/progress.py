@@ -39,18 +39,28 @@ STAGE_SHARES = {
     "FE level 2": 0.08,
     "FE level 3": 0.30,
     "whole ring": 0.40,
+    "contact": 9.0,
     "done": 0.09,
 }
+#: ``contact`` (with ``[contact] enabled``): about 90 % of a case's time, so nine times the
+#: rest: the default comparison's summed stage times were contact 1034 s of 1138 s (the
+#: 2026-12-22 note), a Z_f 200 two-case run 291 s of 318 s per case (measured)
 
 
 def _stage_key(stage: str) -> str:
     m = re.match(r"FE level (\d+)/\d+", stage)
-    return f"FE level {m.group(1)}" if m else stage.split(":")[0]  # "whole ring: solve" -> "whole ring"
+    if m:
+        return f"FE level {m.group(1)}"
+    if stage.startswith("contact"):  # "contact (whole ring, 0, 54 N m)", "contact: ..."
+        return "contact"
+    return stage.split(":")[0]  # "whole ring: solve" -> "whole ring"
 
 
-def fraction_done(stage: str, *, with_ring: bool = True) -> float | None:
+def fraction_done(stage: str, *, with_ring: bool = True, with_contact: bool = False) -> float | None:
     """Share of a case's time spent before ``stage`` starts (None for unknown stages)."""
-    order = [k for k in STAGE_SHARES if with_ring or k != "whole ring"]
+    order = [
+        k for k in STAGE_SHARES if (with_ring or k != "whole ring") and (with_contact or k != "contact")
+    ]
     key = _stage_key(stage)
     if key not in order:
         return None
@@ -99,6 +109,7 @@ class ConsoleProgress:
     jobs: int = 1
     with_ring: bool = True
     show: bool = True
+    with_contact: bool = False
 
     def __post_init__(self) -> None:
         self._case_start: dict[str, float] = {}
@@ -121,7 +132,7 @@ class ConsoleProgress:
         now = time.time()
         if stage == "geometry" or case not in self._case_start:
             self._case_start[case] = now
-        frac = fraction_done(stage, with_ring=self.with_ring)
+        frac = fraction_done(stage, with_ring=self.with_ring, with_contact=self.with_contact)
         if frac is None:
             return ""
         finished = self._finished()

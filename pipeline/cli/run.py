@@ -80,6 +80,7 @@ def _versions() -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.stages.case import analyses_of
     from pipeline.stages.preflight import check_run
     from pipeline.stages.run import default_jobs, run_all
 
@@ -121,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
         jobs=args.jobs if args.jobs is not None else 1,
         with_ring=not args.no_ring,
         show=interactive() and not getattr(args, "quiet", False),
+        with_contact=cfg.contact.enabled and "2d" in analyses_of(cfg),  # contact runs with 2D only
     )
     try:
         jobs = args.jobs if args.jobs is not None else default_jobs(cfg)

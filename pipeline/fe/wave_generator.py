@@ -1,6 +1,6 @@
 """Displacement a wave generator imposes on the flexspline bore (prescribed cosine bore).
 
-Model (DOMAIN.md section 4): the neutral line (mid-rim, radius r_m) is inextensible and
+Model (docs/theory.md section 4): the neutral line (mid-rim, radius r_m) is inextensible and
 takes the shape
 
     w(phi) = w0 cos 2 phi          (radial, outward positive)

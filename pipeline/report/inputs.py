@@ -7,7 +7,7 @@ import os
 from pipeline.report.data import RunData
 from pipeline.report.fmt import Table, label, num, value_text
 
-#: What the 2D model leaves out (DOMAIN.md sections 1, 4, 6); shown as a list.
+#: What the 2D model leaves out (docs/theory.md sections 1, 4, 6); shown as a list.
 OMITTED = (
     "The flexible wave-generator bearing and cam: the bore shape is prescribed (cosine, w0), "
     "so the bearing's partial contact with the bore and its own compliance are not modelled.",

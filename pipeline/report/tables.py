@@ -6,7 +6,7 @@ from pipeline.fe.load_cases import COMBINED
 from pipeline.report.data import LOAD_CASE_LABELS, CaseData, RunData, load_cases_of
 from pipeline.report.fmt import Table, failed_cell, num, stress_cell
 
-#: Catalogue drive for orientation (DOMAIN.md section 6): HFUC-32-100, d about 81.3 mm.
+#: Catalogue drive for orientation (docs/theory.md section 6): HFUC-32-100, d about 81.3 mm.
 CATALOGUE_K3_N_M_PER_RAD = 1.2e5
 CATALOGUE_PITCH_DIAMETER_MM = 81.28
 

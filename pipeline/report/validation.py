@@ -1,6 +1,6 @@
 """Validation section: FE against Lewis, ISO 6336-3 method B and thin-ring theory.
 
-Why differences are expected (DOMAIN.md section 5): Lewis's parabola has no stress
+Why differences are expected (docs/theory.md section 5): Lewis's parabola has no stress
 concentration at the fillet, so FE / Lewis > 1; ISO's sigma_F0 is the like-for-like
 estimate (a correct plane-stress FE comes out a few percent below it on a thick rim),
 but it leaves out the rim (factor Y_B, applied separately for s_R / h_t < 1.2) and reads

@@ -15,7 +15,7 @@ Cases (all plane stress, unit thickness, E = 206000 MPa, nu = 0.3 unless noted):
   Augarde & Deeks 2008, Finite Elem. Anal. Des. 44:595);
 - :func:`plate_with_hole`: stress concentration at a circular hole (Kirsch 1898;
   Heywood's finite-width formula, Peterson's Stress Concentration Factors, ch. 4);
-- :func:`thin_ring`: toothless ring under the wave-generator deformation (DOMAIN.md
+- :func:`thin_ring`: toothless ring under the wave-generator deformation (docs/theory.md
   section 4, sigma_b = 3 E s w0 / (2 r_m^2));
 - :func:`rigid_motion`: a rigid-body motion of the bore must leave the body stress-free.
 """
@@ -45,7 +45,7 @@ BEAM_L, BEAM_D, BEAM_P = 10.0, 1.0, 100.0
 BEAM_I = BEAM_D**3 / 12.0  # mm^4 per mm thickness
 # Plate with a hole: remote stress [MPa], hole radius [mm].
 PLATE_S0, HOLE_A = 100.0, 1.0
-# Thin ring of DOMAIN.md section 4 [mm]: s / r_m = 0.025, sigma_b = 76.0 MPa.
+# Thin ring of docs/theory.md section 4 [mm]: s / r_m = 0.025, sigma_b = 76.0 MPa.
 RING_RM, RING_S, RING_W0 = 40.64, 1.0, 0.4064
 # Rigid motion: translation [mm] and small rotation [rad] (linearised).
 RIGID_C, RIGID_THETA = (0.01, -0.02), 1e-3

@@ -25,6 +25,13 @@ def test_fraction_done_follows_the_stage_order():
     # without the ring its share is left out: the levels weigh more of the case
     assert fraction_done("FE level 3/3", with_ring=False) > fraction_done("FE level 3/3")
     assert fraction_done("something else") is None
+    # with contact on, its stage (about 90 % of a case) comes after the ring: the ring is
+    # then reached at a tenth of the case, and the contact stage's lines are recognised
+    f_ring = fraction_done("whole ring: solve", with_contact=True)
+    assert f_ring == pytest.approx(0.51 / 10.0, rel=1e-12)  # shares before it 0.51 of 10.0
+    assert fraction_done("contact (whole ring, 0, 54, 108 N m)", with_contact=True) == pytest.approx(0.091)
+    assert fraction_done("contact (whole ring, 0 N m)") is None  # not a stage without contact
+    assert fraction_done("done", with_contact=True) == pytest.approx(9.91 / 10.0)
 
 
 def test_time_left_by_hand():
