@@ -58,9 +58,7 @@ def _stage_key(stage: str) -> str:
 
 def fraction_done(stage: str, *, with_ring: bool = True, with_contact: bool = False) -> float | None:
     """Share of a case's time spent before ``stage`` starts (None for unknown stages)."""
-    order = [
-        k for k in STAGE_SHARES if (with_ring or k != "whole ring") and (with_contact or k != "contact")
-    ]
+    order = [k for k in STAGE_SHARES if (with_ring or k != "whole ring") and (with_contact or k != "contact")]
     key = _stage_key(stage)
     if key not in order:
         return None
