@@ -181,7 +181,15 @@ def fig_haigh(run: RunData) -> str | None:
     ax.plot(sm, sa, "k-", lw=1.6, label=f"{criteria.CRITERION_NAMES[crit]} (n = 1)")
     lm, la = criteria.langer_line(sy)
     ax.plot(lm, la, color="0.45", ls="--", lw=1.2, label="Langer yield (n = 1)")
-    mmin = min(0.0, *(min(v["states"]["rated"]["mean_mpa"]) for v in fat.values()))
+    mmin = min(
+        0.0,
+        *(min(v["states"]["rated"]["mean_mpa"]) for v in fat.values()),
+        *(
+            c.metrics["fatigue_contact"]["critical"]["mean_mpa"]
+            for c in run.ok_cases
+            if c.name in fat and (c.metrics.get("fatigue_contact") or {}).get("status") == "ok"
+        ),
+    )
     ax.plot([mmin, 0.0], [se, se], "k-", lw=1.6)  # compressive mean: S_e governs
     for k, (name, v) in enumerate(fat.items()):
         cr = v["critical"]
@@ -207,10 +215,22 @@ def fig_haigh(run: RunData) -> str | None:
                 mfc="none",
                 color=colors[name],
             )
+    # the contact verdict's critical point (fixed root point, rated torque) beside the kinematic one
+    contact = {
+        c.name: c.metrics["fatigue_contact"]
+        for c in run.ok_cases
+        if c.name in fat and (c.metrics.get("fatigue_contact") or {}).get("status") == "ok"
+    }
+    for name, v in contact.items():
+        cr = v["critical"]
+        ax.plot(cr["mean_mpa"], cr["alternating_mpa"], "D", ms=7, color=colors[name], mfc="white", mew=1.6)
     ax.plot([], [], "k^", mfc="none", label="peak torque")
     ax.plot([], [], "ks", mfc="none", label="no load (WG only)")
+    if contact:
+        ax.plot([], [], "kD", mfc="white", mew=1.6, label="from contact, rated")
     ax.set_xlim(mmin - 0.05 * su, 1.02 * su)
-    ax.set_ylim(0, 1.1 * max(sy, max(v["critical"]["alternating_mpa"] for v in fat.values())))
+    top = max(v["critical"]["alternating_mpa"] for v in (*fat.values(), *contact.values()))
+    ax.set_ylim(0, 1.1 * max(sy, top))
     ax.set_xlabel("mean stress sigma_m [MPa]")
     ax.set_ylabel("alternating stress sigma_a [MPa]")
     ax.grid(alpha=0.3)
