@@ -425,7 +425,7 @@ def _root_points_summary(stage: ContactStage) -> dict | None:
     if rs is None:
         return None
     z = len(stage.result.phi_deg)
-    roi = _roi_teeth(z, stage.roi_teeth) if stage.roi_teeth else set(range(z))
+    roi = _roi_teeth(z, stage.roi_teeth) if stage.roi_teeth else set()  # unknown: all counted coarse
     off = np.asarray(rs.offset_mm, float)
     fine = [j for j in range(z) if j in roi]
     coarse = [j for j in range(z) if j not in roi]
@@ -531,7 +531,7 @@ def contact_cycle_point(stage: ContactStage, index: int) -> dict:
     col = np.asarray(rs.stress_mpa, float)[:, index]
     jmax, jmin = int(np.argmax(col)), int(np.argmin(col))
     z = len(r.phi_deg)
-    roi = _roi_teeth(z, stage.roi_teeth) if stage.roi_teeth else set()
+    roi = _roi_teeth(z, stage.roi_teeth) if stage.roi_teeth else set()  # unknown: coarse (larger error)
     return {
         "side": rs.side[index],
         "local": int(rs.local[index]),

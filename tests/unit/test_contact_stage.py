@@ -237,3 +237,16 @@ def test_a_torque_above_rated_that_fails_is_dropped_and_the_rest_solved_again(mo
         fe2d=None,
     )
     assert calls == [(0.0, 5.0, 10.0, 20.0)] and not st2.ok and "not converged" in st2.error
+
+
+def test_root_points_summary_and_missing_samples():
+    from dataclasses import replace
+
+    stage = _hand_stage()
+    rp = contact_summary(stage)["root_points"]
+    assert (rp["per_tooth"], rp["drive"], rp["coast"]) == (2, 1, 1)
+    assert rp["max_offset_fine_mm"] == 0.0 and rp["max_offset_coarse_mm"] == 0.0
+    # a step without the fixed-point table cannot give the cycle: an error, not a silent bound
+    bare = replace(stage.result, steps=tuple(replace(s, root_samples=None) for s in stage.result.steps))
+    with pytest.raises(ValueError, match="no root samples"):
+        contact_tooth_cycles(replace(stage, result=bare), peak_torque_nm=20.0)
