@@ -104,9 +104,11 @@ def fig_profiles(run: RunData) -> str | None:
     ax_t.set_xlabel("arc length on the pitch circle [mm]")
     ax_t.set_ylabel("r - R2 [mm]")
     if lows:
-        low = min(lows)
+        # from below the deepest root to the deepest one's fillet, and at least 0.12 m above
+        # the shallowest root: every profile's root in view (a window on the deepest alone
+        # hid a DCA root 0.4 m shallower than an S-tooth's)
         ax_z.set_xlim(0.3 * np.pi * m, 0.52 * np.pi * m)
-        ax_z.set_ylim(low - 0.03 * m, low + 0.36 * m)
+        ax_z.set_ylim(min(lows) - 0.03 * m, max(min(lows) + 0.36 * m, max(lows) + 0.12 * m))
     ax_z.set_title("(c) root fillets (drive side), enlarged", fontsize=10, y=1.0)
     ax_z.set_xlabel("arc length on the pitch circle [mm]")
     ax_z.set_ylabel("r - R2 [mm]")
