@@ -253,7 +253,14 @@ def _cs_master(cs) -> tuple[Segments, float]:
 
 
 def solve_ring_contact(
-    *, fs_outline, cs_outline, fe_cfg, contact_cfg: ContactConfig, mesh=None, drop_above_nm: float | None = None
+    *,
+    fs_outline,
+    cs_outline,
+    fe_cfg,
+    contact_cfg: ContactConfig,
+    mesh=None,
+    drop_above_nm: float | None = None,
+    progress=None,
 ) -> RingContactResult:
     """Solve the ring's contact at every torque of ``contact_cfg.torques_nm``.
 
@@ -273,7 +280,11 @@ def solve_ring_contact(
         converge ends the torque loop instead of failing the case: it and the larger
         torques are listed in ``RingContactResult.dropped`` with the reason, the
         torques below keep their results.  None: any failure raises.
+    progress : callable(str), optional
+        Told each part as it starts (mesh, condensation, wave generator, each torque,
+        root stresses), for a progress display.
     """
+    say = progress or (lambda _s: None)
     from skfem import Basis, ElementTriP2
 
     from pipeline.fe.elasticity import assemble_stiffness
@@ -284,6 +295,7 @@ def solve_ring_contact(
     z, m = fs.z, fs.module_mm
     E, nu, b = fe_cfg.youngs_modulus_mpa, fe_cfg.poisson_ratio, fe_cfg.face_width_mm
     w0 = fe_cfg.w0_mm if fe_cfg.w0_mm is not None else m
+    say("ring mesh")
     geom, mesh_sk = mesh if mesh is not None else _ring_mesh(fs, fe_cfg, cfg)[:2]
     t_mesh = time.perf_counter() - t_start
     basis = Basis(mesh_sk, ElementTriP2())
@@ -451,6 +463,7 @@ def solve_ring_contact(
             len(tnodes),
             len(nodes0),
         )
+        say(f"condensing the ring onto {2 * len(nodes0)} contact DOFs")
         comp = Compliance(Kf, fpos[np.concatenate([2 * nodes0, 2 * nodes0 + 1])], fe_cfg.backend)
         ua_v, ub_v = np.zeros(N_all), np.zeros(N_all)
         ua_v[D_all], ub_v[D_all] = va_all, vb_all
@@ -497,6 +510,7 @@ def solve_ring_contact(
         return res, res.iterations
 
     # 1. the wave generator alone (no tooth rows), re-linearised to a fixed point
+    say("wave generator state")
     u_ref = np.zeros(N_all)
     wg_iters, facts = [], 0
     if cam is not None:
@@ -528,6 +542,7 @@ def solve_ring_contact(
     steps, u_states, prev_active_nodes = [], [], None
     dropped: dict = {}
     for T in torques:
+        say(f"{T:g} N m")
         try:
             t0 = time.perf_counter()
             bs0 = comp.back_solves if comp is not None else 0
@@ -666,6 +681,7 @@ def solve_ring_contact(
             break
     t_solve = time.perf_counter() - t_start - t_mesh
     t1 = time.perf_counter()
+    say("root stresses")
     steps = _root_stresses(steps, u_states, basis, geom, E, nu, fe_cfg.plane)
     t_post = time.perf_counter() - t1
     phi_deg = np.degrees(np.angle(np.exp(-1j * np.arange(z) * pitch)))

@@ -234,7 +234,13 @@ def run_case(
 
         say("contact (whole ring, " + ", ".join(f"{t:g}" for t in cfg.contact.torques_nm) + " N m)")
         contact = analyse_contact(
-            cfg=cfg, geometry=geometry, engagement=engagement, stiffness=stiffness, ring=ring, fe2d=seg.fe2d
+            cfg=cfg,
+            geometry=geometry,
+            engagement=engagement,
+            stiffness=stiffness,
+            ring=ring,
+            fe2d=seg.fe2d,
+            progress=lambda s: say(f"contact: {s}"),
         )
         for k, v in contact.seconds.items():
             st.add(k, v)

@@ -180,7 +180,7 @@ def root_stress_error_mpa(fe2d, *, contact_cfg, stress_mpa: float, in_roi: bool)
     )
 
 
-def analyse_contact(*, cfg, geometry, engagement, stiffness, ring, fe2d) -> ContactStage:
+def analyse_contact(*, cfg, geometry, engagement, stiffness, ring, fe2d, progress=None) -> ContactStage:
     """The contact stage of one case (see the module docstring); never raises for a
     failed solve (:class:`~pipeline.errors.PipelineError`): the error is recorded."""
     from pipeline.contact.ring import solve_ring_contact
@@ -205,6 +205,7 @@ def analyse_contact(*, cfg, geometry, engagement, stiffness, ring, fe2d) -> Cont
             fe_cfg=fe_cfg,
             contact_cfg=cc,
             drop_above_nm=abs(fe_cfg.torque_nm) * (1 + TORQUE_MATCH_RTOL),
+            progress=progress,
         )
         dropped = dict(res.dropped)
         if dropped:

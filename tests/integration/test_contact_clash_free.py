@@ -87,7 +87,9 @@ def test_cam_bore_pairing_converges_on_the_smoothed_cs(pair_and_mesh):
     # most linearisations any torque needed here (3) with room for round-off.
     fs, cs, fe_cfg, mesh = pair_and_mesh
     torques = (0.0, T_NM, 4 * T_NM, 8 * T_NM)
-    cfg = ContactConfig(enabled=True, bore="cam", roi_teeth=1, coarse_factor=1.0, torques_nm=torques, max_outer=12)
+    cfg = ContactConfig(
+        enabled=True, bore="cam", roi_teeth=1, coarse_factor=1.0, torques_nm=torques, max_outer=12
+    )
     r = solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh)
     assert [s.torque_nm for s in r.steps] == list(torques)
     for s in r.steps:
@@ -118,10 +120,16 @@ def test_a_torque_above_the_limit_that_fails_is_dropped_without_a_second_setup(p
 
     monkeypatch.setattr(ring, "solve_rows_condensed", flaky)
     torques = (0.0, T_NM, 4 * T_NM, 8 * T_NM)
-    cfg = ContactConfig(enabled=True, bore="cam", roi_teeth=1, coarse_factor=1.0, torques_nm=torques, max_outer=12)
-    r = solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh, drop_above_nm=T_NM)
+    cfg = ContactConfig(
+        enabled=True, bore="cam", roi_teeth=1, coarse_factor=1.0, torques_nm=torques, max_outer=12
+    )
+    r = solve_ring_contact(
+        fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh, drop_above_nm=T_NM
+    )
     assert [s.torque_nm for s in r.steps] == [0.0, T_NM]
     assert r.dropped["torques_nm"] == [4 * T_NM, 8 * T_NM] and "injected" in r.dropped["reason"]
     assert r.timings["factorizations"] == 2
     with pytest.raises(ContactError):  # at or below the limit a failure is the case's
-        solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh, drop_above_nm=5 * T_NM)
+        solve_ring_contact(
+            fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh, drop_above_nm=5 * T_NM
+        )

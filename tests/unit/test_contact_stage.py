@@ -204,7 +204,9 @@ def test_the_stage_lets_the_solver_drop_torques_above_rated(monkeypatch):
 
     calls = []
 
-    def fake_solve(*, fs_outline, cs_outline, fe_cfg, contact_cfg, mesh=None, drop_above_nm=None):
+    def fake_solve(
+        *, fs_outline, cs_outline, fe_cfg, contact_cfg, mesh=None, drop_above_nm=None, progress=None
+    ):
         calls.append((contact_cfg.torques_nm, drop_above_nm))
         if drop_above_nm is None or drop_above_nm < 10.0:
             raise ContactError("torque 10 N m: contact pairing not converged in 8 re-linearisations")
