@@ -56,14 +56,42 @@ def _stage_key(stage: str) -> str:
     return stage.split(":")[0]  # "whole ring: solve" -> "whole ring"
 
 
-def fraction_done(stage: str, *, with_ring: bool = True, with_contact: bool = False) -> float | None:
+def contact_fraction(stage: str, torques_nm: tuple[float, ...] = ()) -> float:
+    """Share of the contact stage done when its part ``stage`` starts ("contact: ...",
+    told by :func:`pipeline.contact.ring.solve_ring_contact`): the condensation takes
+    about 40 % (Schur complement and dense inverse), the torques 40 % between them, the
+    root stresses the rest (the 2026-12-22 profile of a default case)."""
+    part = stage.split(":", 1)[1].strip() if ":" in stage else ""
+    if not part or part.startswith("ring mesh"):
+        return 0.0
+    if part.startswith("condensing"):
+        return 0.05
+    if part.startswith("wave generator"):
+        return 0.45
+    if part.startswith("root stresses"):
+        return 0.9
+    m = re.match(r"(-?[0-9.eE+-]+) N m", part)
+    if m:
+        ts = sorted(set((0.0, *(float(t) for t in torques_nm))), key=abs)
+        t = float(m.group(1))
+        i = min(range(len(ts)), key=lambda j: abs(ts[j] - t)) if ts else 0
+        return 0.5 + 0.4 * i / max(len(ts), 1)
+    return 0.0
+
+
+def fraction_done(
+    stage: str, *, with_ring: bool = True, with_contact: bool = False, contact_torques_nm: tuple[float, ...] = ()
+) -> float | None:
     """Share of a case's time spent before ``stage`` starts (None for unknown stages)."""
     order = [k for k in STAGE_SHARES if (with_ring or k != "whole ring") and (with_contact or k != "contact")]
     key = _stage_key(stage)
     if key not in order:
         return None
     total = sum(STAGE_SHARES[k] for k in order)
-    return sum(STAGE_SHARES[k] for k in order[: order.index(key)]) / total
+    before = sum(STAGE_SHARES[k] for k in order[: order.index(key)])
+    if key == "contact":
+        before += STAGE_SHARES["contact"] * contact_fraction(stage, contact_torques_nm)
+    return before / total
 
 
 def time_left_s(
@@ -108,6 +136,7 @@ class ConsoleProgress:
     with_ring: bool = True
     show: bool = True
     with_contact: bool = False
+    contact_torques_nm: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         self._case_start: dict[str, float] = {}
@@ -130,7 +159,12 @@ class ConsoleProgress:
         now = time.time()
         if stage == "geometry" or case not in self._case_start:
             self._case_start[case] = now
-        frac = fraction_done(stage, with_ring=self.with_ring, with_contact=self.with_contact)
+        frac = fraction_done(
+            stage,
+            with_ring=self.with_ring,
+            with_contact=self.with_contact,
+            contact_torques_nm=self.contact_torques_nm,
+        )
         if frac is None:
             return ""
         finished = self._finished()

@@ -123,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
         with_ring=not args.no_ring,
         show=interactive() and not getattr(args, "quiet", False),
         with_contact=cfg.contact.enabled and "2d" in analyses_of(cfg),  # contact runs with 2D only
+        contact_torques_nm=tuple(cfg.contact.torques_nm),
     )
     try:
         jobs = args.jobs if args.jobs is not None else default_jobs(cfg)

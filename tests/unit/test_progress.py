@@ -75,3 +75,28 @@ def test_lines_go_to_stderr_only_when_shown(tmp_path, capsys):
 def test_sub_stages_take_their_stage_share():
     # "whole ring: solve" (the ring's own steps) counts as the whole-ring stage
     assert fraction_done("whole ring: solve") == fraction_done("whole ring")
+
+
+def test_the_fraction_moves_through_the_contact_stage():
+    # the contact stage (nine tenths of a case) told its parts: the fraction done must
+    # grow through them, not stay at the stage's start while the time runs (the time
+    # left then grew to "about 1 h 57 min" on a 10-minute run)
+    from pipeline.cli.progress import fraction_done
+
+    kw = dict(with_ring=True, with_contact=True, contact_torques_nm=(0.0, 54.0, 108.0, 216.0))
+    parts = [
+        "contact (whole ring, 0, 54, 108, 216 N m)",
+        "contact: ring mesh",
+        "contact: condensing the ring onto 9292 contact DOFs",
+        "contact: wave generator state",
+        "contact: 0 N m",
+        "contact: 54 N m",
+        "contact: 108 N m",
+        "contact: 216 N m",
+        "contact: root stresses",
+        "done",
+    ]
+    f = [fraction_done(p, **kw) for p in parts]
+    assert f[0] == f[1]  # the stage line and its first part start together
+    assert all(b > a for a, b in zip(f[1:], f[2:]))
+    assert 0.0 < f[0] < 0.2 and f[-1] < 1.0
