@@ -98,5 +98,5 @@ def test_the_fraction_moves_through_the_contact_stage():
     ]
     f = [fraction_done(p, **kw) for p in parts]
     assert f[0] == f[1]  # the stage line and its first part start together
-    assert all(b > a for a, b in zip(f[1:], f[2:]))
+    assert all(b > a for a, b in zip(f[1:-1], f[2:], strict=True))
     assert 0.0 < f[0] < 0.2 and f[-1] < 1.0
