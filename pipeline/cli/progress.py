@@ -80,7 +80,11 @@ def contact_fraction(stage: str, torques_nm: tuple[float, ...] = ()) -> float:
 
 
 def fraction_done(
-    stage: str, *, with_ring: bool = True, with_contact: bool = False, contact_torques_nm: tuple[float, ...] = ()
+    stage: str,
+    *,
+    with_ring: bool = True,
+    with_contact: bool = False,
+    contact_torques_nm: tuple[float, ...] = (),
 ) -> float | None:
     """Share of a case's time spent before ``stage`` starts (None for unknown stages)."""
     order = [k for k in STAGE_SHARES if (with_ring or k != "whole ring") and (with_contact or k != "contact")]
