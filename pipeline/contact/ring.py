@@ -228,6 +228,11 @@ def _ring_mesh(fs, fe_cfg, cfg: ContactConfig):
 # 2-3 deg every 6-10 um, read off the outline), so sigma 1.7e-4 m; segments of at most
 # 0.008 m (2.4 um, a third of the finest flank node spacing of the ring mesh) and 0.25 deg.
 CS_SMOOTH_SIGMA_COEF = 1.7e-4
+# The condensed set's tooth nodes: those the ideal wave brings within this many search
+# distances of the CS.  The set only decides what is condensed up front (the dense
+# inverse grows with its cube); a node outside it that comes within the search
+# distance is added by back-solves, so the results do not depend on it.
+PRESET_FACTOR = 2.0
 CS_SMOOTH_STEP_COEF = 0.008
 
 
@@ -449,12 +454,12 @@ def solve_ring_contact(
 
             x_kin = xt + kinematic_displacement(xt, r_m, w0, MAJOR)
             pr0 = project(cs_master, x_kin)
-            near = pr0.gap < 2.0 * search
+            near = pr0.gap < PRESET_FACTOR * search
             pre.append(tnodes[near])
             if cs_body is not None and near.any():
                 mn = np.unique(cs_master.nodes)
                 d, _ = cKDTree(x_kin[near]).query(locs_all[:, mn].T)
-                pre.append(mn[d < 2.0 * search + 2.0 * cs_body.seg_mm])
+                pre.append(mn[d < PRESET_FACTOR * search + 2.0 * cs_body.seg_mm])
         nodes0 = np.unique(np.concatenate(pre)) if pre else np.zeros(0, np.int64)
         logger.info(
             "condensed set: %d bore nodes, %d tooth nodes near the CS (of %d), %d nodes in all",
