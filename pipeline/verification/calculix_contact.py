@@ -278,10 +278,12 @@ def _ring(fs, fe_cfg):
 
 
 def _cs_polyline(cs) -> np.ndarray:
-    """The rigid CS outline our solver uses, counter-clockwise, closed implicitly."""
+    """The rigid CS outline our solver uses (the generated one smoothed, see
+    :func:`pipeline.contact.ring.smoothed_cs`), counter-clockwise, closed implicitly."""
+    from pipeline.contact.ring import smoothed_cs
     from pipeline.geometry.segment import rotate_polar
 
-    p = rotate_polar(cs.gear(), np.pi / cs.z)
+    p = rotate_polar(smoothed_cs(cs)[0].gear(), np.pi / cs.z)
     d = np.roll(p, -1, axis=0) - p
     p = p[np.linalg.norm(d, axis=1) > 1e-12]
     area2 = float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
