@@ -94,12 +94,12 @@ def path_min_clearance(pair: MeshPair, z_f: int, z_c: int, w0: float, r_m: float
     """Least signed clearance of one tooth along phi = -90 .. 90 deg, mm."""
     ring = RingKinematics(z_f, z_c, float(w0), r_m)
     phi = np.linspace(-np.pi / 2, np.pi / 2, samples)
-    st = evaluate_teeth(pair, ring.place(*ring.single_tooth(phi)), circumferential=False)
+    st = evaluate_teeth(pair, ring.place(*ring.single_tooth(phi)), least_only=True)
     step = phi[1] - phi[0]
     centres = phi[np.argmin(st.clearance, axis=0)]
     fine = np.concatenate([np.linspace(c - step, c + step, 41) for c in centres])
     fine = fine[np.abs(fine) <= np.pi / 2]
-    st2 = evaluate_teeth(pair, ring.place(*ring.single_tooth(fine)), circumferential=False)
+    st2 = evaluate_teeth(pair, ring.place(*ring.single_tooth(fine)), least_only=True)
     return float(min(st.clearance.min(), st2.clearance.min()))
 
 

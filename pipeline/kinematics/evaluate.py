@@ -123,11 +123,13 @@ class ToothStates:
 
 
 def _to_space(pair: MeshPair, pts: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """Move space-0 frame points (m, 2) into space j (n,): (n, m, 2)."""
+    """Move space-0 frame points (n, m, 2) into space j (n,), row by row: (n, m, 2)."""
     p = pair.cs.period
     if pair.cs.ring:
-        return np.einsum("nij,mj->nmi", rotation(-j * p), pts)
-    return pts[None] + np.stack([j * p, np.zeros_like(j, dtype=float)], -1)[:, None, :]
+        c, s = np.cos(-j * p)[:, None], np.sin(-j * p)[:, None]
+        x, y = pts[..., 0], pts[..., 1]
+        return np.stack([c * x - s * y, s * x + c * y], axis=-1)
+    return pts + np.stack([j * p, np.zeros_like(j, dtype=float)], -1)[:, None, :]
 
 
 def _descend(
@@ -136,6 +138,10 @@ def _descend(
     arc: np.ndarray,
     bound: np.ndarray,
     valid: np.ndarray | None = None,
+    *,
+    cap: np.ndarray | None = None,
+    group: np.ndarray | None = None,
+    floor: float = -np.inf,
 ) -> tuple[np.ndarray, ...]:
     """Least signed distance per row of ``query`` (R, k, 2) from ``target``.
 
@@ -143,8 +149,18 @@ def _descend(
     so a point at arc length |s - s_i| from a visited point i is no closer than
     lo_i - |s - s_i| (lo = its distance, or the bound that skipped it), and no closer
     than ``bound`` (R, k) (a height bound); points that cannot beat the best value so
-    far are skipped.  ``valid`` (R, k) excludes points.  Returns per row the distance
-    (inf if no valid point), the query point index, the target segment and foot.
+    far are skipped.  Each row starts from its point of least ``bound`` (an upper bound
+    that lets the first pass skip on ``bound`` alone).  ``valid`` (R, k) excludes points.
+
+    ``cap`` (R,): values the caller already holds per row (a point matters only below
+    it; a row with nothing below it returns inf).  ``group`` (R,) int: only each group's
+    least value is wanted, so a point is also skipped when it cannot beat
+    max(least value of its group so far, ``floor``); a row whose result is then not its
+    own least distance gets a value at least that (an upper bound, or inf), and whether
+    its least distance is below ``floor`` still follows from the result exactly.
+
+    Returns per row the distance (inf if no valid point), the query point index, the
+    target segment and foot.
     """
     r, k, _ = query.shape
     arc = np.broadcast_to(arc, (r, k))
@@ -153,6 +169,28 @@ def _descend(
     seg_all = np.zeros((r, k), int)
     foot_all = np.zeros((r, k, 2))
     ok = np.ones((r, k), bool) if valid is None else valid
+    held = np.full(r, np.inf) if cap is None else np.asarray(cap, float)
+    if group is not None:
+        group = np.asarray(group)
+        n_group = int(group.max()) + 1 if len(group) else 0
+
+    def evaluate(rr: np.ndarray, cc: np.ndarray) -> None:
+        if len(rr):
+            d, seg, foot = signed_distance(target, query[rr, cc])
+            d_all[rr, cc], lo[rr, cc], seg_all[rr, cc], foot_all[rr, cc] = d, d, seg, foot
+
+    def threshold() -> np.ndarray:
+        best = np.minimum(d_all.min(-1), held)
+        if group is None:
+            return best
+        least = np.full(n_group, np.inf)
+        np.minimum.at(least, group, best)
+        return np.minimum(best, np.maximum(least[group], floor))
+
+    seed = np.argmin(np.where(ok, bound, np.inf), axis=-1)
+    rows = np.arange(r)
+    first = ok[rows, seed] & (bound[rows, seed] < held)
+    evaluate(rows[first], seed[first])
     done = np.zeros(k, bool)
     for stride in (24, 6, 1):
         new = np.zeros(k, bool)
@@ -160,25 +198,20 @@ def _descend(
         new[-1] = True
         new &= ~done
         cols = np.nonzero(new)[0]
+        lb = bound[:, cols]
         if done.any():
             ev = np.nonzero(done)[0]
             pos = np.searchsorted(ev, cols)
             left, right = ev[np.clip(pos - 1, 0, len(ev) - 1)], ev[np.clip(pos, 0, len(ev) - 1)]
             s = arc[:, cols]
-            lb = np.maximum(lo[:, left] - np.abs(s - arc[:, left]), lo[:, right] - np.abs(arc[:, right] - s))
-            lb = np.maximum(lb, bound[:, cols])
-            go = ok[:, cols] & (lb < d_all.min(-1, keepdims=True))
-            lo[:, cols] = np.where(go, -np.inf, lb)
-        else:
-            go = ok[:, cols]
+            lb = np.maximum(lb, lo[:, left] - np.abs(s - arc[:, left]))
+            lb = np.maximum(lb, lo[:, right] - np.abs(arc[:, right] - s))
+        go = ok[:, cols] & (lb < threshold()[:, None]) & ~np.isfinite(d_all[:, cols])
+        lo[:, cols] = np.where(np.isfinite(d_all[:, cols]), d_all[:, cols], np.where(go, -np.inf, lb))
         rr, cc = np.nonzero(go)
-        if len(rr):
-            cc = cols[cc]
-            d, seg, foot = signed_distance(target, query[rr, cc])
-            d_all[rr, cc], lo[rr, cc], seg_all[rr, cc], foot_all[rr, cc] = d, d, seg, foot
+        evaluate(rr, cols[cc])
         done |= new
     best = np.argmin(d_all, axis=-1)
-    rows = np.arange(r)
     return d_all[rows, best], best, seg_all[rows, best], foot_all[rows, best]
 
 
@@ -221,19 +254,33 @@ def _circumferential(pair: MeshPair, placed: np.ndarray, space: np.ndarray) -> n
     return out * pair.arc_radius
 
 
-def evaluate_teeth(pair: MeshPair, pl: Placement, *, circumferential: bool = True) -> ToothStates:
+def evaluate_teeth(
+    pair: MeshPair, pl: Placement, *, circumferential: bool = True, least_only: bool = False
+) -> ToothStates:
     """Clearances of every tooth of placement ``pl`` (see module docstring).
 
     ``circumferential=False`` skips stage 4 (its column is NaN): for callers that read only
-    the normal clearance, which does not depend on it.
+    the normal clearance, which does not depend on it.  ``least_only=True`` (implies
+    ``circumferential=False``): only each side's least clearance over the batch is wanted;
+    it and its tooth are exact (as without the flag), every other tooth's clearance is at
+    least that value but may be larger than its own (an upper bound; its points and
+    segments then belong to that bound).
     """
+    if least_only:
+        circumferential = False
     fs, cs, fq = pair.fs, pair.cs, pair.fs_query
     sides = np.stack([fq.points, fq.points * np.array([-1.0, 1.0])])  # (2, k, 2)
     n, k = len(pl.phi), len(fq.points)
     placed = pl.apply(sides.reshape(-1, 2)).reshape(n, 2, k, 2)
-    _, h = lateral_height(placed, cs.ring)
+    h = np.hypot(placed[..., 0], placed[..., 1]) if cs.ring else placed[..., 1]
+    side_of_row = np.tile([0, 1], n) if least_only else None
     d, best, cseg, foot = _descend(
-        cs, placed.reshape(2 * n, k, 2), _arc(fq.points), (cs.h_min - h).reshape(2 * n, k)
+        cs,
+        placed.reshape(2 * n, k, 2),
+        _arc(fq.points),
+        (cs.h_min - h).reshape(2 * n, k),
+        group=side_of_row,
+        floor=pair.refine_mm,  # which teeth get the reverse check below stays exact
     )
     clear, best, cs_seg = d.reshape(n, 2), best.reshape(n, 2), cseg.reshape(n, 2)
     ii, ss = np.indices((n, 2))
@@ -253,14 +300,18 @@ def evaluate_teeth(pair: MeshPair, pl: Placement, *, circumferential: bool = Tru
         i0 = np.searchsorted(win_u, rel - 1.05 * fs.domain)
         width = int((np.searchsorted(win_u, rel + 1.05 * fs.domain) - i0).max())
         take = np.clip(i0[:, None] + np.arange(width)[None], 0, len(win) - 1)
-        glob = _to_space(pair, win, space[rows])[np.arange(len(rows))[:, None], take]
+        glob = _to_space(pair, win[take], space[rows])
         sub = pl.select(rows)
         local = sub.invert(glob)
         u, h_loc = lateral_height(local, fs.ring)
         arc = _arc(win)[take]
         for s in (0, 1):
             valid = (u >= 0 if s == 0 else u < 0) & (np.abs(u) <= fs.domain)
-            d, j, fseg, foot = _descend(fs, local, arc, h_loc - fs.h_max, valid)
+            held = clear[rows, s]  # a reverse value counts only below the forward one
+            if least_only:
+                held = np.minimum(held, clear[:, s].min())
+            one = np.zeros(len(rows), int) if least_only else None
+            d, j, fseg, foot = _descend(fs, local, arc, h_loc - fs.h_max, valid, cap=held, group=one)
             better = d < clear[rows, s]
             t = rows[better]
             clear[t, s] = d[better]
