@@ -85,7 +85,9 @@ def _json_diff(key: str, a, b) -> float:
         if len(a) != len(b):
             print(f"{key}: length {len(a)} vs {len(b)}")
             return 0.0
-        return max([_json_diff(f"{key}[{i}]", x, y) for i, (x, y) in enumerate(zip(a, b))], default=0.0)
+        return max(
+            [_json_diff(f"{key}[{i}]", x, y) for i, (x, y) in enumerate(zip(a, b, strict=True))], default=0.0
+        )
     if isinstance(a, float | int) and isinstance(b, float | int) and not isinstance(a, bool):
         if a == b or (a != a and b != b):
             return 0.0

@@ -137,7 +137,9 @@ def make_half_outline(
         raise GeometryError("half outline is not single valued in u (polar angle or x must increase)")
     for a in (pts, u, h):
         a.setflags(write=False)
-    return HalfOutline(pts, nm, u, h, ring, period, domain, above, _flank_slice(nm), cKDTree(pts))
+    # Unbalanced, non-compact: built faster and queried no slower here; same neighbours.
+    tree = cKDTree(pts, balanced_tree=False, compact_nodes=False)
+    return HalfOutline(pts, nm, u, h, ring, period, domain, above, _flank_slice(nm), tree)
 
 
 def outline_halves(fs: ToothOutline, cs: ToothOutline, max_step: float) -> tuple[HalfOutline, HalfOutline]:

@@ -244,3 +244,39 @@ def test_rack_halves_when_the_tip_line_passes_through_a_profile_point(module):
     for half in (fs, cs):
         assert np.all(np.diff(half.lateral) > 0)
         assert np.all(np.hypot(*np.diff(half.points, axis=0).T) > 1e-9 * module)
+
+
+@pytest.mark.parametrize("family", ["ctc", "involute", "s_tooth"])
+@pytest.mark.parametrize("kappa", [0.6, 1.0, 1.4])
+def test_least_only_path_gives_the_full_evaluations_least_clearance_and_its_sample(family, kappa):
+    # The clash scan reads only each side's least clearance along the path; the pruned
+    # search must return that value and its sample exactly (same arithmetic, so equal to
+    # the bit), whether the pair interferes (rack-generated CS, kappa 1) or not.
+    _, _, pair = _pair(RACKS[family]())
+    ring = RingKinematics(270, 272, kappa * M, 39.8)
+    pl = ring.place(*ring.single_tooth(np.linspace(-np.pi / 2, np.pi / 2, 181)))
+    full = evaluate_teeth(pair, pl, circumferential=False)
+    least = evaluate_teeth(pair, pl, least_only=True)
+    np.testing.assert_array_equal(least.clearance.min(axis=0), full.clearance.min(axis=0))
+    np.testing.assert_array_equal(np.argmin(least.clearance, axis=0), np.argmin(full.clearance, axis=0))
+    assert np.all(least.clearance >= full.clearance)  # the other samples: upper bounds
+
+
+def test_pruned_descent_equals_the_exhaustive_minimum():
+    # Every query point evaluated (no Lipschitz or height pruning) against the pruned
+    # coarse-to-fine search, on the ring at one WG angle: the per-row least distance is
+    # the same number (pruning only skips points that cannot beat it).
+    from pipeline.kinematics.clearance import signed_distance
+    from pipeline.kinematics.evaluate import _arc, _descend
+
+    _, _, pair = _pair(RACKS["ctc"]())
+    ring = RingKinematics(270, 272, M, 39.8)
+    pl = ring.place(*ring.ring_phi(0.1))
+    fq = pair.fs_query.points
+    q = pl.apply(fq)[::9]  # 30 teeth, drive half
+    h = np.hypot(q[..., 0], q[..., 1])
+    d, best, _, _, lower = _descend(pair.cs, q, _arc(fq), pair.cs.h_min - h)
+    brute = signed_distance(pair.cs, q.reshape(-1, 2))[0].reshape(q.shape[:2])
+    np.testing.assert_array_equal(d, brute.min(axis=1))
+    np.testing.assert_array_equal(best, np.argmin(brute, axis=1))
+    assert np.all(lower <= brute.min(axis=1))  # the polyline bound is a lower bound
