@@ -110,19 +110,12 @@ def bench_ring() -> None:
 def _ctc_mesh(cfg: FEConfig):
     from pipeline.fe.tooth_loads import segment_loads
     from pipeline.geometry.segment import build_segment
-    from pipeline.mesh.segment_mesh import MeshSizes, mesh_segment
+    from pipeline.mesh.segment_mesh import mesh_segment, segment_mesh_sizes
 
     outline = generate_tooth(build_ctc_rack(0.3), 270)
     geom = build_segment(outline, cfg.teeth, cfg.rim_thickness_mm)
     loads = segment_loads(geom, cfg, outline.z)
-    m = outline.module_mm
-    sizes = MeshSizes(
-        fillet_factor=cfg.fillet_factor,
-        floor_mm=cfg.floor_coef * m,
-        boundary_mm=cfg.boundary_coef * m,
-        refine=cfg.size_factor,
-        extra_points=tuple((float(ld.point[0]), float(ld.point[1]), ld.patch_width_mm / 4) for ld in loads),
-    )
+    sizes = segment_mesh_sizes(cfg, outline.module_mm, loads)
     t0 = time.perf_counter()
     sm = mesh_segment(geom, sizes)
     return time.perf_counter() - t0, sm
@@ -170,24 +163,17 @@ def export_levels(out: Path, repeat: int = 3, backend: str = "auto") -> None:
     from pipeline.fe.solve import factorize_lower
     from pipeline.fe.tooth_loads import segment_loads
     from pipeline.geometry.segment import build_segment
-    from pipeline.mesh.segment_mesh import MeshSizes, mesh_segment
+    from pipeline.mesh.segment_mesh import mesh_segment, segment_mesh_sizes
     from pipeline.mesh.skfem_io import to_skfem
 
     cfg = FEConfig()
     outline = involute_outline()
     geom = build_segment(outline, cfg.teeth, cfg.rim_thickness_mm)
     loads = segment_loads(geom, cfg, outline.z)
-    m = outline.module_mm
-    sizes = MeshSizes(
-        fillet_factor=cfg.fillet_factor,
-        floor_mm=cfg.floor_coef * m,
-        boundary_mm=cfg.boundary_coef * m,
-        refine=cfg.size_factor,
-        extra_points=tuple((float(ld.point[0]), float(ld.point[1]), ld.patch_width_mm / 4) for ld in loads),
-    )
+    sizes = segment_mesh_sizes(cfg, outline.module_mm, loads)
     sm = mesh_segment(geom, sizes, refinements=cfg.levels - 1)
     r_m = geom.bore_radius + geom.rim_thickness / 2
-    w0 = cfg.w0_mm if cfg.w0_mm is not None else m
+    w0 = cfg.w0_mm if cfg.w0_mm is not None else outline.module_mm
     phi_major = float(np.pi / 2 - np.radians(cfg.position_deg))
     out.mkdir(parents=True, exist_ok=True)
     rows = []

@@ -57,6 +57,39 @@ class MeshSizes:
     algorithm: int = 6
 
 
+def patch_size_mm(patch_width_mm: float, refine: float) -> float:
+    """Element size rule at a load patch of width w (before ``refine`` scales it), mm.
+
+    w/4, so that the default refine 2 puts about two elements across the patch, but never
+    above w / (2 refine): after scaling the size is min(w refine / 4, w / 2), so a coarse
+    level (refine up to 16) still has facets inside the pressure patch.  Identical to
+    w/4 for refine <= 2.
+    """
+    return min(patch_width_mm / 4, patch_width_mm / (2 * refine))
+
+
+def load_patch_points(loads, refine: float) -> tuple[tuple[float, float, float], ...]:
+    """``extra_points`` (x, y, h) of the load patches of ``loads`` (objects with ``point``
+    and ``patch_width_mm``) at a level meshed with ``refine``."""
+    return tuple(
+        (float(ld.point[0]), float(ld.point[1]), patch_size_mm(ld.patch_width_mm, refine)) for ld in loads
+    )
+
+
+def segment_mesh_sizes(fe_cfg, module_mm: float, loads) -> MeshSizes:
+    """The coarsest level's size rules of a segment: the ``[fe]`` size fields of ``fe_cfg``
+    (``fillet_factor``, ``floor_coef``, ``boundary_coef`` times the module, ``size_factor``)
+    and the load patches of ``loads`` (:func:`patch_size_mm`).  The one place this rule
+    is written: the 2D stage, the CalculiX check, benchmarks and tests all call it."""
+    return MeshSizes(
+        fillet_factor=fe_cfg.fillet_factor,
+        floor_mm=fe_cfg.floor_coef * module_mm,
+        boundary_mm=fe_cfg.boundary_coef * module_mm,
+        refine=fe_cfg.size_factor,
+        extra_points=load_patch_points(loads, fe_cfg.size_factor),
+    )
+
+
 @dataclass(frozen=True)
 class SegmentMesh:
     """A meshed segment: the meshio mesh plus what the sizing decided.

@@ -118,27 +118,11 @@ DOFS_PER_TRIANGLE = 6.6
 
 
 def segment_sizes(outline: ToothOutline, cfg: FEConfig, loads) -> MeshSizes:
-    """The coarsest level's size rules for a segment with these loads."""
-    from pipeline.mesh.segment_mesh import MeshSizes
+    """The coarsest level's size rules for a segment with these loads
+    (:func:`pipeline.mesh.segment_mesh.segment_mesh_sizes`)."""
+    from pipeline.mesh.segment_mesh import segment_mesh_sizes
 
-    m = outline.module_mm
-    # patch size w/4 times the size factor, but never above w/2: a coarse size factor
-    # (up to 16) must still put facets inside the pressure patch (unchanged at the default 2)
-    extra = tuple(
-        (
-            float(ld.point[0]),
-            float(ld.point[1]),
-            min(ld.patch_width_mm / 4, ld.patch_width_mm / (2 * cfg.size_factor)),
-        )
-        for ld in loads
-    )
-    return MeshSizes(
-        fillet_factor=cfg.fillet_factor,
-        floor_mm=cfg.floor_coef * m,
-        boundary_mm=cfg.boundary_coef * m,
-        refine=cfg.size_factor,
-        extra_points=extra,
-    )
+    return segment_mesh_sizes(cfg, outline.module_mm, loads)
 
 
 def check_2d_size(outline: ToothOutline, cfg: FEConfig, geom: SegmentGeometry, loads) -> int:

@@ -68,7 +68,7 @@ def analyse_ring(
     """
     from pipeline.geometry.segment import rotate_polar
     from pipeline.mesh.ring_mesh import mesh_ring
-    from pipeline.mesh.segment_mesh import MeshSizes, mesh_segment
+    from pipeline.mesh.segment_mesh import MeshSizes, load_patch_points, mesh_segment, patch_size_mm
     from pipeline.mesh.skfem_io import to_skfem
 
     z, m = outline.z, outline.module_mm
@@ -94,12 +94,14 @@ def analyse_ring(
         for ld in loads:
             if ld.tooth in roi:
                 q = rotate_polar(np.asarray(ld.point, float)[None, :], -geom.tooth_angles[ld.tooth])[0]
-                local[tuple(np.round(q, 9))] = (float(q[0]), float(q[1]), ld.patch_width_mm / 4)
+                local[tuple(np.round(q, 9))] = (
+                    float(q[0]),
+                    float(q[1]),
+                    patch_size_mm(ld.patch_width_mm, refine),
+                )
         sm = mesh_ring(outline, geom.rim_thickness, base, roi, tuple(local.values()))
     elif mesher == "gmsh":
-        extra = tuple(
-            (float(ld.point[0]), float(ld.point[1]), ld.patch_width_mm / 4) for ld in loads if ld.tooth in roi
-        )
+        extra = load_patch_points([ld for ld in loads if ld.tooth in roi], refine)
         sizes = replace(base, extra_points=extra, roi_teeth=roi, algorithm=5)
         sm = mesh_segment(geom, sizes)
     else:

@@ -129,20 +129,13 @@ def default_segment(level: int, plane: str = "stress") -> SegmentProblem:
     from pipeline.geometry.generate import generate_tooth
     from pipeline.geometry.involute import build_involute_rack
     from pipeline.geometry.segment import build_segment
-    from pipeline.mesh.segment_mesh import MeshSizes, mesh_segment
+    from pipeline.mesh.segment_mesh import mesh_segment, segment_mesh_sizes
 
     cfg = FEConfig(plane=plane)
     outline = generate_tooth(build_involute_rack(0.3), 270)
     geom = build_segment(outline, cfg.teeth, cfg.rim_thickness_mm)
     loads = segment_loads(geom, cfg, outline.z)
-    m = outline.module_mm
-    sizes = MeshSizes(
-        fillet_factor=cfg.fillet_factor,
-        floor_mm=cfg.floor_coef * m,
-        boundary_mm=cfg.boundary_coef * m,
-        refine=cfg.size_factor,
-        extra_points=tuple((float(ld.point[0]), float(ld.point[1]), ld.patch_width_mm / 4) for ld in loads),
-    )
+    sizes = segment_mesh_sizes(cfg, outline.module_mm, loads)
     sm = mesh_segment(geom, sizes, refinements=level)
     mm = (sm.mesh, *sm.refined)[level]
     return SegmentProblem(
@@ -153,7 +146,7 @@ def default_segment(level: int, plane: str = "stress") -> SegmentProblem:
         mesh=mm,
         level=level,
         r_m=geom.bore_radius + geom.rim_thickness / 2,
-        w0=cfg.w0_mm if cfg.w0_mm is not None else m,
+        w0=cfg.w0_mm if cfg.w0_mm is not None else outline.module_mm,
         phi_major=float(np.pi / 2 - np.radians(cfg.position_deg)),
     )
 

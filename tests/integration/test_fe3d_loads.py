@@ -16,7 +16,7 @@ from pipeline.geometry.generate import generate_tooth
 from pipeline.geometry.involute import build_involute_rack
 from pipeline.geometry.segment import build_segment
 from pipeline.mesh.segment3d import mesh_segment_3d
-from pipeline.mesh.segment_mesh import MeshSizes
+from pipeline.mesh.segment_mesh import MeshSizes, load_patch_points
 from pipeline.mesh.skfem_io3d import to_skfem_3d
 
 B_MM = 0.6
@@ -55,7 +55,7 @@ def test_line_load_resultant_and_moment_across_the_face_width(outline):
     fe = FEConfig(teeth=1, face_width_mm=B_MM, torque_nm=5.0, engaged_teeth=10)
     geom = build_segment(outline, 1)
     (ld,) = segment_loads(geom, fe, outline.z)
-    extra = ((float(ld.point[0]), float(ld.point[1]), ld.patch_width_mm / 4),)
+    extra = load_patch_points([ld], 3.0)  # the segment's patch rule at this refine
     mesh, _ = to_skfem_3d(mesh_segment_3d(geom, B_MM, MeshSizes(refine=3.0, extra_points=extra)).mesh)
     groups = [g for g in mesh.boundaries if g.endswith(("_drive", "_coast"))]
     from pipeline.fe3d.elasticity import node_coordinates

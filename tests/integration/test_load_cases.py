@@ -11,7 +11,7 @@ from pipeline.fe.tooth_loads import segment_loads
 from pipeline.geometry.generate import generate_tooth
 from pipeline.geometry.involute import build_involute_rack
 from pipeline.geometry.segment import build_segment
-from pipeline.mesh.segment_mesh import MeshSizes, mesh_segment
+from pipeline.mesh.segment_mesh import mesh_segment, segment_mesh_sizes
 from pipeline.mesh.skfem_io import to_skfem
 from pipeline.stages.fe2d import solve_config
 
@@ -22,14 +22,7 @@ def segment():
     cfg = FEConfig(levels=1, size_factor=3.0, teeth=3, torque_nm=20.0, face_width_mm=5.0, engaged_teeth=10)
     geom = build_segment(outline, cfg.teeth, cfg.rim_thickness_mm)
     loads = segment_loads(geom, cfg, outline.z)
-    m = outline.module_mm
-    sizes = MeshSizes(
-        fillet_factor=cfg.fillet_factor,
-        floor_mm=cfg.floor_coef * m,
-        boundary_mm=cfg.boundary_coef * m,
-        refine=cfg.size_factor,
-        extra_points=tuple((float(ld.point[0]), float(ld.point[1]), ld.patch_width_mm / 4) for ld in loads),
-    )
+    sizes = segment_mesh_sizes(cfg, outline.module_mm, loads)
     mesh = to_skfem(mesh_segment(geom, sizes).mesh)
     return mesh, geom, loads, cfg
 
