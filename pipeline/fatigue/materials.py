@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import norm
 
 from pipeline.errors import ConfigError
 
@@ -186,7 +185,11 @@ def reliability_factor(reliability: float) -> float:
 
     The 0.08 is the 8 % standard deviation of endurance-limit scatter Shigley assumes.
     """
-    return float(1.0 - 0.08 * norm.ppf(reliability))
+    # ndtri is the standard normal quantile scipy.stats.norm.ppf evaluates (same number);
+    # imported here: scipy.stats costs about 1 s at the start of every command
+    from scipy.special import ndtri
+
+    return float(1.0 - 0.08 * ndtri(reliability))
 
 
 @dataclass(frozen=True)
