@@ -98,7 +98,7 @@ def _cmap():
 
 
 def _panel(ax, values, extent, clim, title):
-    ax.imshow(
+    image = ax.imshow(
         values.astype(np.float32),
         extent=extent,
         origin="lower",
@@ -112,6 +112,7 @@ def _panel(ax, values, extent, clim, title):
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
     ax.locator_params(nbins=5)  # fewer ticks: each costs a few ms to build and draw
+    return image
 
 
 def _frame(ax, extent) -> None:
@@ -130,45 +131,75 @@ def _polylines(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return xy[:, 0], xy[:, 1]
 
 
-def _case_figure(imgs: dict, case: CaseData, lc: str, clim) -> str:
+VIEWS = ("whole", "root", "fillet")
+
+
+class _CaseFigure:
     """Whole segment, critical root (mesh edges) and fillet detail with one colour bar.
 
     The layout is fixed (inches), not computed by ``tight_layout``: the panels' sizes
-    follow the images' aspect ratios, so the margins fit every case.
+    follow the images' aspect ratios, so the margins fit every case.  One figure serves
+    every load case of a case (same views, extents, edges): :meth:`png` swaps the
+    images, titles and colour range and draws again, which spares building the axes and
+    their ticks per picture (the same pixels as a fresh figure; tested).
     """
-    name = f"{lc}_max_principal_mpa"
-    whole = imgs[f"{name}__whole"]
-    aspect = whole.shape[1] / whole.shape[0]
-    rho = (case.profile or {}).get("min_fillet_radius_mm")
-    point = imgs["point"]
-    # fixed layout in inches: panels of height 2.9, gaps for the y labels, colour bar
-    ph, left, gap, bar, right, bottom, top = 2.9, 0.75, 0.85, 0.14, 0.85, 0.5, 0.35
-    widths = [ph * aspect, ph, ph]
-    fw = left + sum(widths) + 2 * gap + gap * 0.5 + bar + right
-    fh = bottom + ph + top
-    fig = Figure(figsize=(fw, fh))
-    x = left
-    axes = []
-    for w in widths:
-        axes.append(fig.add_axes((x / fw, bottom / fh, w / fw, ph / fh)))
-        x += w + gap
-    cax = fig.add_axes(((x - gap * 0.5) / fw, bottom / fh, bar / fw, ph / fh))
-    ext = {v: list(imgs[f"extent__{v}"]) for v in ("whole", "root", "fillet")}
-    edge_xy = _polylines(imgs["edges"])
-    _panel(axes[0], whole, ext["whole"], clim, f"{case.name}: {LOAD_CASE_LABELS[lc]}, whole segment")
-    rho_txt = f"{1e3 * rho:.3g} µm" if rho else "n/a"
-    titles = {"root": "critical root (mesh edges)", "fillet": f"fillet detail (min radius {rho_txt})"}
-    host = axes[0]  # each view's frame is drawn on the previous, wider one
-    for ax, view in zip(axes[1:], ("root", "fillet"), strict=True):
-        _frame(host, ext[view])
-        _panel(ax, imgs[f"{name}__{view}"], ext[view], clim, titles[view])
-        ax.plot(*edge_xy, color="k", alpha=0.25, lw=0.6)
-        ax.plot(*point, "o", mfc="none", mec="k", mew=1.2, ms=10)
-        ax.locator_params(axis="x", nbins=4)  # square panels: room for fewer x labels
-        host = ax
-    sm = matplotlib.cm.ScalarMappable(cmap=_cmap(), norm=matplotlib.colors.Normalize(*clim))
-    fig.colorbar(sm, cax=cax, extend="both", label="max principal stress [MPa]")
-    return to_base64(fig)
+
+    def __init__(self, imgs: dict, case: CaseData, lc: str, clim):
+        self.imgs, self.case = imgs, case
+        name = f"{lc}{FIELD_SUFFIX}"
+        whole = imgs[f"{name}__whole"]
+        aspect = whole.shape[1] / whole.shape[0]
+        rho = (case.profile or {}).get("min_fillet_radius_mm")
+        point = imgs["point"]
+        # fixed layout in inches: panels of height 2.9, gaps for the y labels, colour bar
+        ph, left, gap, bar, right, bottom, top = 2.9, 0.75, 0.85, 0.14, 0.85, 0.5, 0.35
+        widths = [ph * aspect, ph, ph]
+        fw = left + sum(widths) + 2 * gap + gap * 0.5 + bar + right
+        fh = bottom + ph + top
+        fig = Figure(figsize=(fw, fh))
+        x = left
+        axes = []
+        for w in widths:
+            axes.append(fig.add_axes((x / fw, bottom / fh, w / fw, ph / fh)))
+            x += w + gap
+        cax = fig.add_axes(((x - gap * 0.5) / fw, bottom / fh, bar / fw, ph / fh))
+        ext = {v: list(imgs[f"extent__{v}"]) for v in VIEWS}
+        edge_xy = _polylines(imgs["edges"])
+        self.images = {"whole": _panel(axes[0], whole, ext["whole"], clim, self._whole_title(lc))}
+        rho_txt = f"{1e3 * rho:.3g} µm" if rho else "n/a"
+        titles = {"root": "critical root (mesh edges)", "fillet": f"fillet detail (min radius {rho_txt})"}
+        host = axes[0]  # each view's frame is drawn on the previous, wider one
+        for ax, view in zip(axes[1:], ("root", "fillet"), strict=True):
+            _frame(host, ext[view])
+            self.images[view] = _panel(ax, imgs[f"{name}__{view}"], ext[view], clim, titles[view])
+            ax.plot(*edge_xy, color="k", alpha=0.25, lw=0.6)
+            ax.plot(*point, "o", mfc="none", mec="k", mew=1.2, ms=10)
+            ax.locator_params(axis="x", nbins=4)  # square panels: room for fewer x labels
+            host = ax
+        self.whole_ax = axes[0]
+        self.mappable = matplotlib.cm.ScalarMappable(cmap=_cmap(), norm=matplotlib.colors.Normalize(*clim))
+        fig.colorbar(self.mappable, cax=cax, extend="both", label="max principal stress [MPa]")
+        self.fig, self.lc = fig, lc
+
+    def _whole_title(self, lc: str) -> str:
+        return f"{self.case.name}: {LOAD_CASE_LABELS[lc]}, whole segment"
+
+    def png(self, lc: str, clim) -> str:
+        """The picture of load case ``lc`` in colour range ``clim`` (base64 PNG)."""
+        if lc != self.lc:
+            name = f"{lc}{FIELD_SUFFIX}"
+            for view, image in self.images.items():
+                image.set_data(self.imgs[f"{name}__{view}"].astype(np.float32))
+                image.set_norm(matplotlib.colors.Normalize(*clim))
+            self.whole_ax.set_title(self._whole_title(lc), fontsize=9, y=1.0)
+            self.mappable.set_norm(matplotlib.colors.Normalize(*clim))
+            self.lc = lc
+        return to_base64(self.fig)
+
+
+def _case_figure(imgs: dict, case: CaseData, lc: str, clim) -> str:
+    """One picture in a figure of its own (see :class:`_CaseFigure`)."""
+    return _CaseFigure(imgs, case, lc, clim).png(lc, clim)
 
 
 def render_pictures(run: RunData) -> dict:
@@ -190,6 +221,7 @@ def render_pictures(run: RunData) -> dict:
     ]
     out: dict = {"clim": {}, "items": [], "notes": notes}
     pictured: dict[str, None] = {}  # the load cases the workers sampled, in their order
+    figures: dict[str, _CaseFigure] = {}  # one per case, redrawn for each load case
     for c in cases:
         pictured.update(dict.fromkeys(str(lc) for lc in images[c.name]["load_cases"]))
     for lc in pictured:
@@ -200,7 +232,9 @@ def render_pictures(run: RunData) -> dict:
         clim = common_clim(run, lc, ranges)
         out["clim"][lc] = clim
         for case in cases:
-            img = _case_figure(images[case.name], case, lc, clim)
+            if case.name not in figures:
+                figures[case.name] = _CaseFigure(images[case.name], case, lc, clim)
+            img = figures[case.name].png(lc, clim)
             out["items"].append(
                 {"case": case.name, "load_case": lc, "label": LOAD_CASE_LABELS[lc], "image": img}
             )

@@ -238,3 +238,19 @@ def test_a_renamed_metrics_field_is_a_one_line_error(results, tmp_path):
     )
     with pytest.raises(RecordError, match=r"root_stress\.combined\.max_tension_mpa_finest_level missing"):
         case_record(metrics, path)
+
+
+def test_a_picture_redrawn_for_another_load_case_equals_a_fresh_one(results):
+    # render_pictures keeps one figure per case and swaps images, titles and colour
+    # range for the next load case (no axes or ticks rebuilt); the PNG must be the one
+    # a figure of its own gives, byte for byte.
+    from pipeline.report.data import read_run
+    from pipeline.report.pictures import FIELD_SUFFIX, _case_figure, _CaseFigure, load_images
+
+    case = read_run(results).ok_cases[0]
+    imgs = load_images(case)
+    first, second = (str(lc) for lc in imgs["load_cases"][:2])
+    clims = {lc: tuple(imgs[f"{lc}{FIELD_SUFFIX}__range"]) for lc in (first, second)}
+    reused = _CaseFigure(imgs, case, first, clims[first])
+    assert reused.png(first, clims[first]) == _case_figure(imgs, case, first, clims[first])
+    assert reused.png(second, clims[second]) == _case_figure(imgs, case, second, clims[second])
