@@ -160,8 +160,7 @@ def _descend(
     its least distance is below ``floor`` still follows from the result exactly.
 
     Returns per row the distance (inf if no valid point), the query point index, the
-    target segment and foot, and a lower bound of the distance of the row's whole
-    polyline (:func:`_polyline_bound`).
+    target segment and foot.
     """
     r, k, _ = query.shape
     arc = np.broadcast_to(arc, (r, k))
@@ -214,18 +213,7 @@ def _descend(
         evaluate(rr, cols[cc])
         done |= new
     best = np.argmin(d_all, axis=-1)
-    return d_all[rows, best], best, seg_all[rows, best], foot_all[rows, best], _polyline_bound(lo, arc)
-
-
-def _polyline_bound(lo: np.ndarray, arc: np.ndarray) -> np.ndarray:
-    """Per row a lower bound (R,) of the distance of every point of the row's polyline.
-
-    A point between vertices i and i + 1 (arc length A apart) is within a of one and
-    A - a of the other, so its distance is at least (lo_i + lo_{i+1} - A) / 2.
-    """
-    if lo.shape[1] < 2:
-        return lo.min(-1)
-    return (0.5 * (lo[:, 1:] + lo[:, :-1] - np.diff(arc, axis=-1))).min(-1)
+    return d_all[rows, best], best, seg_all[rows, best], foot_all[rows, best]
 
 
 def _arc(points: np.ndarray) -> np.ndarray:
@@ -287,7 +275,7 @@ def evaluate_teeth(
     placed = pl.apply(sides.reshape(-1, 2)).reshape(n, 2, k, 2)
     h = np.hypot(placed[..., 0], placed[..., 1]) if cs.ring else placed[..., 1]
     side_of_row = np.tile([0, 1], n) if least_only else None
-    d, best, cseg, foot, lower = _descend(
+    d, best, cseg, foot = _descend(
         cs,
         placed.reshape(2 * n, k, 2),
         _arc(fq.points),
@@ -323,15 +311,8 @@ def evaluate_teeth(
             held = clear[rows, s]  # a reverse value counts only below the forward one
             if least_only:
                 held = np.minimum(held, clear[:, s].min())
-            one = None
-            if least_only:
-                # A CS point is no nearer the FS half than that half's whole polyline is to
-                # the CS (a positive bound: the half does not touch the CS), so a tooth
-                # whose bound cannot beat the least value needs no reverse check.
-                low = lower.reshape(n, 2)[rows, s]
-                valid = valid & ~((low > 0) & (low >= held))[:, None]
-                one = np.zeros(len(rows), int)
-            d, j, fseg, foot, _ = _descend(fs, local, arc, h_loc - fs.h_max, valid, cap=held, group=one)
+            one = np.zeros(len(rows), int) if least_only else None  # one group: the least value
+            d, j, fseg, foot = _descend(fs, local, arc, h_loc - fs.h_max, valid, cap=held, group=one)
             better = d < clear[rows, s]
             t = rows[better]
             clear[t, s] = d[better]

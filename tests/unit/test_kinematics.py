@@ -275,8 +275,7 @@ def test_pruned_descent_equals_the_exhaustive_minimum():
     fq = pair.fs_query.points
     q = pl.apply(fq)[::9]  # 30 teeth, drive half
     h = np.hypot(q[..., 0], q[..., 1])
-    d, best, _, _, lower = _descend(pair.cs, q, _arc(fq), pair.cs.h_min - h)
+    d, best, _, _ = _descend(pair.cs, q, _arc(fq), pair.cs.h_min - h)
     brute = signed_distance(pair.cs, q.reshape(-1, 2))[0].reshape(q.shape[:2])
     np.testing.assert_array_equal(d, brute.min(axis=1))
     np.testing.assert_array_equal(best, np.argmin(brute, axis=1))
-    assert np.all(lower <= brute.min(axis=1))  # the polyline bound is a lower bound
