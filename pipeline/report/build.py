@@ -89,7 +89,7 @@ def _findings(run: RunData) -> list[str]:
                 reason = e.convergence.reason
                 out.append(f"{c.name}, {LOAD_CASE_LABELS[lc]}: root stress not converged ({reason}).")
     for c in run.ok_cases:
-        flags = (c.metrics.get("model_range") or {}).get("flags") or []
+        flags = c.record.model_range_flags
         if flags:
             out.append(
                 f"{c.name}: OUTSIDE THE MODEL'S RANGE (linear elastic, small strain and rotation): "
@@ -119,8 +119,8 @@ def _findings_3d(run: RunData) -> list[str]:
     tops = {}
     for c in threed.cases_3d(run):
         e = threed.max_3d(c, COMBINED)
-        if e.get("max_tension_mpa") is not None:
-            tops[c.name] = (e["max_tension_mpa"], e.get("max_tension_z_mm"))
+        if e is not None:
+            tops[c.name] = (e.max_tension_mpa, e.max_tension_z_mm)
     if tops:
         lo = min(tops, key=lambda k: tops[k][0])
         hi = max(tops, key=lambda k: tops[k][0])
@@ -135,10 +135,9 @@ def _findings_3d(run: RunData) -> list[str]:
         )
     shares = {}
     for c in threed.cases_3d(run):
-        wg = threed.max_3d(c, WAVE_GENERATOR).get("max_tension_mpa")
-        comb = threed.max_3d(c, COMBINED).get("max_tension_mpa")
-        if wg is not None and comb:
-            shares[c.name] = 100 * wg / comb
+        wg, comb = threed.max_3d(c, WAVE_GENERATOR), threed.max_3d(c, COMBINED)
+        if wg is not None and comb is not None and comb.max_tension_mpa:
+            shares[c.name] = 100 * wg.max_tension_mpa / comb.max_tension_mpa
     if shares:
         listed = ", ".join(f"{k} {v:.0f} %" for k, v in shares.items())
         out.append(f"3D WG-only root maximum as a share of the combined one: {listed}.")

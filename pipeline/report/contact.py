@@ -267,12 +267,11 @@ def comparison_table(run, recs: dict[str, ContactRecord]) -> Table:
         if r is None:
             continue
         k = r.summary["kinematic"]
-        fat = (c.metrics or {}).get("fatigue") or {}
-        fat_c = (c.metrics or {}).get("fatigue_contact") or {}
+        fat, fat_c = c.record.fatigue, c.record.fatigue_contact
         n_kin = (
-            num(fat.get("fatigue_safety"), ".2f")
-            if fat.get("status") == "ok"
-            else (fat.get("status") or "not run")
+            num(fat.factors.fatigue_safety, ".2f")
+            if fat is not None and fat.ok
+            else (fat.status if fat else "not run")
         )
         if not r.ok:
             mark = t.note(f"{c.name}: contact failed: {r.summary.get('error')}")
@@ -306,10 +305,10 @@ def comparison_table(run, recs: dict[str, ContactRecord]) -> Table:
                 f"{c.name}: no error estimate ({rd.get('max_root_stress_error_basis')}): not ranked"
             )
         nfc = "–"
-        if fat_c:
-            nfc = num(fat_c["fatigue_safety"], ".2f")
-            if fat_c.get("fatigue_safety_error") is not None:
-                nfc += f" ± {num(fat_c['fatigue_safety_error'], '.2g')}"
+        if fat_c is not None:
+            nfc = num(fat_c.factors.fatigue_safety, ".2f")
+            if fat_c.factors.fatigue_safety_error is not None:
+                nfc += f" ± {num(fat_c.factors.fatigue_safety_error, '.2g')}"
         t.rows.append(
             [
                 c.name,
@@ -328,7 +327,7 @@ def comparison_table(run, recs: dict[str, ContactRecord]) -> Table:
                 nfc,
             ]
         )
-    if any(((c.metrics or {}).get("fatigue_contact")) for c in run.ok_cases):
+    if any(c.record.fatigue_contact is not None for c in run.ok_cases):
         t.note(
             "n fatigue, contact: the contact result keeps each tooth's root maximum only, so the cycle's minimum is "
             "the smallest per-tooth maximum round the ring, not one material point's: its amplitude is a lower bound "

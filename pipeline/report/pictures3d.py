@@ -192,13 +192,13 @@ def _case_figure_3d(scene: _Scene3D, case: CaseData, lc: str, clim, point) -> st
 
 def _caption(case: CaseData, lc: str, clim) -> str:
     e = max_3d(case, lc)
-    at = e["max_tension_at"]
+    at = e.max_tension_at
     return (
         f"{case.name} ({case.family}), 3D segment, {LOAD_CASE_LABELS[lc]}: maximum principal stress [MPa] "
         f"on the surface (solution_3d.vtu), colour scale {clim[0]:g} to {clim[1]:g} MPa shared by all "
         "profiles for this load case (above it magenta, below it grey). Circle: the central "
-        f"tooth's root maximum, {e['max_tension_mpa']:.1f} MPa at z = {e['max_tension_z_mm']:.2f} mm "
-        f"({at['side']} side, {at['segment']}). (b) and (c) look along the radius through that point: "
+        f"tooth's root maximum, {e.max_tension_mpa:.1f} MPa at z = {e.max_tension_z_mm:.2f} mm "
+        f"({at.side} side, {at.segment}). (b) and (c) look along the radius through that point: "
         "z across the face width (0 = mid-plane), s the in-plane offset from the point at right "
         "angles to that radius (projected, mm)."
     )
@@ -250,11 +250,7 @@ def render_pictures_3d(run: RunData) -> dict:
     items = []
     try:
         for lc in load_cases_3d(drawn):  # every load case the 3D segment solved
-            tops = [
-                max_3d(c, lc)["max_tension_mpa"]
-                for c in drawn
-                if max_3d(c, lc).get("max_tension_mpa") is not None
-            ]
+            tops = [max_3d(c, lc).max_tension_mpa for c in drawn if max_3d(c, lc) is not None]
             fields = [s.field(f"{lc}_max_principal_mpa") for s in scenes.values()]
             clim = clim_from(tops, fields)
             out["clim"][lc] = clim

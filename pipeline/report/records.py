@@ -8,9 +8,12 @@ blank on a page.  Stresses in MPa, lengths in mm, stiffness as in the field name
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from pydantic import TypeAdapter, ValidationError
 
 from pipeline.errors import PipelineError
 from pipeline.stages.estimates import Estimates
@@ -66,11 +69,201 @@ class RootStress:
 
 
 @dataclass(frozen=True)
+class Resolution:
+    """Whether a mesh resolves the root fillet: corner element size over the smallest fillet
+    radius (resolved at <= 0.5), both in mm."""
+
+    size_over_radius: float
+    resolved: bool
+    min_fillet_radius_mm: float
+    corner_size_mm: float
+
+
+@dataclass(frozen=True)
+class RingResolution:
+    """The whole ring's two tooth meshes (fine region of interest, coarse rest) and whether
+    the stress cycle read on every tooth is resolved."""
+
+    fine: Resolution
+    coarse: Resolution
+    cycle_resolved: bool
+
+
+@dataclass(frozen=True)
 class LevelRecord:
-    """One refinement level of the 2D segment: its mesh size factor and DOF count."""
+    """One refinement level of the 2D segment: its mesh size factor, DOF count and fillet
+    resolution (None when the level has no fillet resolution entry)."""
 
     size_factor: float
     dofs: int
+    resolution: Resolution | None = None
+
+
+# ---- the 3D segment (metrics.json fe3d, written by pipeline.fe3d.outputs.metrics_3d) ----
+
+
+@dataclass(frozen=True)
+class Where3D:
+    """A root point of the 3D segment's fillet line: flank side, outline segment, radius [mm]."""
+
+    side: str
+    segment: str
+    radius_mm: float
+
+
+@dataclass(frozen=True)
+class OutlierSection:
+    """A section z [mm] left out of the 3D maximum: its stress [MPa] and departure [%]."""
+
+    z_mm: float
+    s1_mpa: float
+    departure_pct: float
+
+
+@dataclass(frozen=True)
+class RootStress3D:
+    """The central tooth's root tension of one load case over the face width [MPa, mm]."""
+
+    mid_plane_max_tension_mpa: float
+    mid_plane_from_neighbours: bool
+    max_tension_mpa: float
+    max_tension_z_mm: float
+    section_scatter_pct: float | None
+    outlier_sections: tuple[OutlierSection, ...]
+    max_tension_at: Where3D
+
+
+@dataclass(frozen=True)
+class Surface3D:
+    """A user's surface the 3D model was built from, against the configured tooth [um]."""
+
+    path: str
+    vs_configured_tooth_um: float
+    tol_um: float
+    is_configured_segment: bool
+
+
+@dataclass(frozen=True)
+class Fe3dRecord:
+    """What the report reads of the 3D segment: model statement, DOFs, root stress per load
+    case (in the order solved) and, for a user's surface, how it compares to the configured tooth."""
+
+    physics: str
+    dofs: int
+    root_stress: dict[str, RootStress3D]
+    surface: Surface3D | None = None
+
+    @property
+    def is_configured_segment(self) -> bool:
+        """False when the 3D model is a user's surface of another tooth (no 2D comparison)."""
+        return self.surface is None or self.surface.is_configured_segment
+
+
+# ---- the fatigue verdicts (metrics.json fatigue / fatigue_contact, pipeline.fatigue.stage) ----
+
+
+@dataclass(frozen=True)
+class Material:
+    """The material and its strengths [MPa], with their source and whether it was checked."""
+
+    designation: str
+    condition: str
+    source: str
+    youngs_modulus_mpa: float
+    ultimate_strength_mpa: float
+    yield_strength_mpa: float
+    endurance_limit_mpa: float
+    endurance_basis: str
+    verification: str | None = None
+
+
+@dataclass(frozen=True)
+class EnduranceFactors:
+    """Marin factors of the endurance limit [-]."""
+
+    surface_ka: float
+    size_kb: float
+    load_kc: float
+    temperature_kd: float
+    reliability_ke: float
+    miscellaneous_kf: float
+
+
+@dataclass(frozen=True)
+class CriticalPoint:
+    """Where the rated state's chosen factor is smallest: tooth, side, angle [deg], stresses [MPa]."""
+
+    tooth: int
+    side: str
+    phi_deg: float
+    alternating_mpa: float
+    mean_mpa: float
+    max_mpa: float
+    min_mpa: float
+
+
+@dataclass(frozen=True)
+class FatigueState:
+    """One load state (rated, peak, no load): per root point [MPa, deg, -]."""
+
+    alternating_mpa: tuple[float, ...]
+    mean_mpa: tuple[float, ...]
+    side: tuple[str, ...]
+    fatigue_safety: dict[str, tuple[float, ...]]
+    yield_safety: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class FatigueFactors:
+    """The factors of a verdict that ran (status ok): chosen criterion's factor and its error
+    (None: no error estimate), every criterion's, yield, critical point, strengths, states."""
+
+    fatigue_safety: float
+    fatigue_safety_error: float | None
+    fatigue_safety_by_criterion: dict[str, float]
+    yield_safety: float
+    critical: CriticalPoint
+    ultimate_strength_mpa: float
+    yield_strength_mpa: float
+    states: dict[str, FatigueState]
+    notes: tuple[str, ...] = ()
+
+    def state_index(self, state: str = "rated") -> int:
+        """The index of the critical point's side in ``states[state]``."""
+        return next(k for k, s in enumerate(self.states[state].side) if s == self.critical.side)
+
+
+@dataclass(frozen=True)
+class FatigueRecord:
+    """The kinematic fatigue verdict: its inputs always, ``factors`` only when it ran
+    (``status`` "ok"; else "not run" / "not converged" with its ``reason``)."""
+
+    status: str
+    criterion: str
+    material: Material
+    endurance_factors: EnduranceFactors
+    endurance_limit_mpa: float
+    peak_torque_factor: float
+    peak_torque_nm: float
+    rated_torque_nm: float
+    life_hours: float
+    input_speed_rpm: float
+    basis: str
+    reason: str = ""
+    factors: FatigueFactors | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+@dataclass(frozen=True)
+class ContactFatigueRecord:
+    """The same criteria on the contact stress cycle (always status ok when present)."""
+
+    status: str
+    basis: str
+    factors: FatigueFactors
 
 
 @dataclass(frozen=True)
@@ -122,20 +315,54 @@ class CaseRecord:
     estimates: Estimates
     stiffness: StiffnessRecord | None
     cycle: dict[str, dict[str, CycleRecord]]
-    has_fe3d: bool
     levels: tuple[LevelRecord, ...] = ()
     physics: str = ""
     contact_ratio: float | None = None
     mesh_warnings: tuple[str, ...] = ()
     ring_roi_teeth: tuple[int, ...] = ()
+    ring_resolution: RingResolution | None = None
+    model_range_flags: tuple[str, ...] = ()
+    fe3d: Fe3dRecord | None = None
+    fe3d_error: str | None = None
+    fatigue: FatigueRecord | None = None
+    fatigue_contact: ContactFatigueRecord | None = None
 
     @property
     def has_ring(self) -> bool:
         return bool(self.cycle)
 
     @property
+    def has_fe3d(self) -> bool:
+        return self.fe3d is not None
+
+    @property
     def load_cases(self) -> tuple[str, ...]:
         return tuple(self.root_stress)
+
+
+@functools.cache
+def _adapter(cls) -> TypeAdapter:
+    return TypeAdapter(cls)
+
+
+def _typed(cls, data: Any, path: str, where: Path, writer: str):
+    """``data`` validated into the dataclass ``cls`` (nested records, tuples and dicts by the
+    type hints); the first problem as one RecordError line naming the field."""
+    try:
+        return _adapter(cls).validate_python(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = ".".join([path.rstrip(".")] * bool(path) + [str(p) for p in err["loc"]])
+        what = "missing" if err["type"] == "missing" else f"{err['msg'][:1].lower()}{err['msg'][1:]}"
+        raise RecordError(f"{where}: field {field} {what} (written by {writer})") from None
+
+
+def _fatigue(d: dict, path: str, where: Path) -> FatigueRecord:
+    rec = _typed(FatigueRecord, {**d, "factors": None}, path, where, "pipeline.fatigue.stage")
+    if rec.ok:
+        factors = _typed(FatigueFactors, d, path, where, "pipeline.fatigue.verdict")
+        rec = FatigueRecord(**{**rec.__dict__, "factors": factors})
+    return rec
 
 
 def _get(d: Any, key: str, path: str, where: Path):
@@ -177,6 +404,9 @@ def _cycle_side(d: dict, path: str, where: Path) -> CycleRecord:
     )
 
 
+_SUMMARY = "pipeline.stages.summary"
+
+
 def case_record(metrics: dict, where: Path) -> CaseRecord:
     """Parse one metrics.json (``where``: its path, for messages)."""
     rs = metrics.get("root_stress", {})
@@ -210,10 +440,15 @@ def case_record(metrics: dict, where: Path) -> CaseRecord:
         LevelRecord(
             size_factor=_get(lv, "size_factor", f"levels[{i}].", where),
             dofs=int(_get(lv, "dofs", f"levels[{i}].", where)),
+            resolution=_typed(Resolution, lv["resolution"], f"levels[{i}].resolution.", where, _SUMMARY)
+            if lv.get("resolution")
+            else None,
         )
         for i, lv in enumerate(metrics.get("levels", []))
     )
     pcr = metrics.get("paper_contact_ratio") or {}
+    ring = metrics.get("ring") or {}
+    fc = metrics.get("fatigue_contact")
     return CaseRecord(
         name=str(_get(metrics, "case", "", where)),
         analyses=tuple(_get(metrics, "analyses", "", where)),
@@ -221,10 +456,27 @@ def case_record(metrics: dict, where: Path) -> CaseRecord:
         estimates=Estimates(**est_kw),
         stiffness=stiff,
         cycle=cycle,
-        has_fe3d="fe3d" in metrics,
         levels=levels,
         physics=str(metrics.get("physics", "")),
         contact_ratio=pcr.get("contact_ratio"),
         mesh_warnings=tuple(metrics.get("mesh_warnings", [])),
-        ring_roi_teeth=tuple(int(j) for j in (metrics.get("ring") or {}).get("roi_teeth", [])),
+        ring_roi_teeth=tuple(int(j) for j in ring.get("roi_teeth", [])),
+        ring_resolution=_typed(RingResolution, ring["resolution"], "ring.resolution.", where, _SUMMARY)
+        if ring.get("resolution")
+        else None,
+        model_range_flags=tuple((metrics.get("model_range") or {}).get("flags") or ()),
+        fe3d=_typed(Fe3dRecord, metrics["fe3d"], "fe3d.", where, "pipeline.fe3d.outputs.metrics_3d")
+        if "fe3d" in metrics
+        else None,
+        fe3d_error=metrics.get("fe3d_error"),
+        fatigue=_fatigue(metrics["fatigue"], "fatigue.", where) if metrics.get("fatigue") else None,
+        fatigue_contact=ContactFatigueRecord(
+            status=str(_get(fc, "status", "fatigue_contact.", where)),
+            basis=str(_get(fc, "basis", "fatigue_contact.", where)),
+            factors=_typed(
+                FatigueFactors, fc, "fatigue_contact.", where, "pipeline.stages.fatigue.contact_verdict"
+            ),
+        )
+        if fc
+        else None,
     )

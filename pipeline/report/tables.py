@@ -5,6 +5,7 @@ from __future__ import annotations
 from pipeline.fe.load_cases import COMBINED
 from pipeline.report.data import LOAD_CASE_LABELS, CaseData, RunData, load_cases_of
 from pipeline.report.fmt import Table, failed_cell, num, stress_cell
+from pipeline.report.records import LevelRecord
 
 #: Catalogue drive for orientation (DOMAIN.md section 6): HFUC-32-100, d about 81.3 mm.
 CATALOGUE_K3_N_M_PER_RAD = 1.2e5
@@ -23,7 +24,7 @@ def case_stress(table: Table, case: CaseData, load_case: str):
         {"converged": e.convergence.converged, "reason": e.convergence.reason},
         f"{case.name}, {LOAD_CASE_LABELS[load_case]}",
     )
-    flags = (case.metrics.get("model_range") or {}).get("flags") or []
+    flags = case.record.model_range_flags
     if flags and e.max_tension_mpa is not None:
         text = cell["text"] if isinstance(cell, dict) else cell
         mark = table.note(f"{case.name}: outside the model's range: " + "; ".join(flags))
@@ -134,7 +135,7 @@ def convergence_table(run: RunData) -> Table:
         levels = case.record.levels
         sizes = " / ".join(num(lv.size_factor, "g") for lv in levels)
         dofs = " / ".join(num(lv.dofs, ".0f") for lv in levels)
-        resolution = _resolution_cell(t, case.name, case.metrics.get("levels", []))
+        resolution = _resolution_cell(t, case.name, levels)
         for lc in run.load_cases:
             conv = case.record.root_stress[lc].convergence
             ok = conv.converged
@@ -156,18 +157,18 @@ def convergence_table(run: RunData) -> Table:
     return t
 
 
-def _resolution_cell(t: Table, case_name: str, levels: list[dict]):
+def _resolution_cell(t: Table, case_name: str, levels: tuple[LevelRecord, ...]):
     """Corner element size / smallest fillet radius per level; 'NOT resolved' marked."""
-    res = [lv.get("resolution") or {} for lv in levels]
+    res = [lv.resolution for lv in levels]
     if not any(res):
         return "–"
     text = " / ".join(
-        num(r.get("size_over_radius"), ".2g") + ("" if r.get("resolved", True) else " (NOT resolved)")
+        (num(r.size_over_radius, ".2g") + ("" if r.resolved else " (NOT resolved)")) if r else "–"
         for r in res
     )
-    if all(r.get("resolved", True) for r in res):
+    if all(r is None or r.resolved for r in res):
         return text
-    rho = next((r.get("min_fillet_radius_mm") for r in res if r.get("min_fillet_radius_mm")), None)
+    rho = next((r.min_fillet_radius_mm for r in res if r and r.min_fillet_radius_mm), None)
     note = t.note(
         f"{case_name}: a level whose root-fillet elements exceed half the smallest fillet radius"
         + (f" ({1e3 * rho:.3g} µm)" if rho else "")
@@ -210,13 +211,13 @@ def cycle_table(run: RunData) -> Table | None:
         for side in ("drive", "coast"):
             for lc in cycle:
                 c = cycle[lc][side]
-                res = case.metrics["ring"].get("resolution") or {}
-                if res and not res.get("cycle_resolved", True):
-                    bad = res["coarse"] if res["fine"]["resolved"] else res["fine"]
+                res = case.record.ring_resolution
+                if res is not None and not res.cycle_resolved:
+                    bad = res.coarse if res.fine.resolved else res.fine
                     mark = t.note(
                         f"{case.name}: unresolved - the cycle is read on every tooth of the ring, and the teeth "
-                        f"outside the region of interest mesh the {1e3 * bad['min_fillet_radius_mm']:.3g} µm fillet "
-                        f"with {1e3 * bad['corner_size_mm']:.3g} µm elements (h/rho {bad['size_over_radius']:.2g} > "
+                        f"outside the region of interest mesh the {1e3 * bad.min_fillet_radius_mm:.3g} µm fillet "
+                        f"with {1e3 * bad.corner_size_mm:.3g} µm elements (h/rho {bad.size_over_radius:.2g} > "
                         "0.5): one unresolved level with no convergence check; not reported (on the seed CTC "
                         "the floored teeth read the cycle amplitude 1.0 to 2.3 % above the resolved ring). "
                         '[fe] ring_coarse_fillet = "resolve" (the default) meshes those fillets finer.'

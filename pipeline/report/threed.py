@@ -20,12 +20,13 @@ from pipeline.layout import adjust
 from pipeline.report.data import LOAD_CASE_LABELS, NOT_RUN_2D, CaseData, RunData
 from pipeline.report.figures import case_colors, subplots, to_base64
 from pipeline.report.fmt import Table, num
+from pipeline.report.records import RootStress3D
 
 logger = logging.getLogger(__name__)
 
 
 def cases_3d(run: RunData) -> list[CaseData]:
-    return [c for c in run.ok_cases if "fe3d" in c.metrics]
+    return [c for c in run.ok_cases if c.record.fe3d is not None]
 
 
 def load_cases_3d(cases: list[CaseData]) -> list[str]:
@@ -33,7 +34,7 @@ def load_cases_3d(cases: list[CaseData]) -> list[str]:
     their order; the union over ``cases``)."""
     out: dict[str, None] = {}
     for c in cases:
-        out.update(dict.fromkeys(c.metrics["fe3d"].get("root_stress", {})))
+        out.update(dict.fromkeys(c.record.fe3d.root_stress))
     return list(out)
 
 
@@ -45,9 +46,9 @@ def has_3d(run: RunData) -> bool:
 def errors_3d(run: RunData) -> list[str]:
     """One line per case whose 3D stage failed (its 2D results stand)."""
     return [
-        f"{c.name}: 3D not computed: {c.metrics['fe3d_error']}"
+        f"{c.name}: 3D not computed: {c.record.fe3d_error}"
         for c in run.ok_cases
-        if "fe3d_error" in c.metrics
+        if c.record.fe3d_error is not None
     ]
 
 
@@ -57,9 +58,11 @@ def finest_2d(case: CaseData, lc: str) -> float | None:
     None without 2D results, and when the 3D model is a user's surface whose tooth is
     not the configured one (2D ran on the configured tooth: another part).
     """
-    if not case.metrics.get("fe3d", {}).get("surface", {}).get("is_configured_segment", True):
+    rec = case.record
+    if rec.fe3d is not None and not rec.fe3d.is_configured_segment:
         return None
-    return case.metrics.get("root_stress", {}).get(lc, {}).get("max_tension_mpa_finest_level")
+    rs = rec.root_stress.get(lc)
+    return None if rs is None else rs.max_tension_finest_mpa
 
 
 def _plane(run: RunData) -> str:
@@ -97,19 +100,18 @@ def threed_table(run: RunData) -> Table | None:
         tid="tab-3d",
     )
     for c in cases:
-        f3 = c.metrics["fe3d"]
-        other = not f3.get("surface", {}).get("is_configured_segment", True)
-        if other:
-            sf = f3["surface"]
+        f3 = c.record.fe3d
+        if not f3.is_configured_segment:
+            sf = f3.surface
             t.note(
-                f"{c.name}: the 3D model is the user's surface {Path(sf['path']).name}, whose tooth is not the "
-                f"configured one (half outlines {sf['vs_configured_tooth_um']:.3g} µm apart, tolerance "
-                f"{sf['tol_um']:.3g} µm, or another rim): the 2D columns (configured tooth) are left out."
+                f"{c.name}: the 3D model is the user's surface {Path(sf.path).name}, whose tooth is not the "
+                f"configured one (half outlines {sf.vs_configured_tooth_um:.3g} µm apart, tolerance "
+                f"{sf.tol_um:.3g} µm, or another rim): the 2D columns (configured tooth) are left out."
             )
         for lc in load_cases_3d([c]):  # the load cases its 3D segment solved
             two = finest_2d(c, lc)
-            e3 = f3["root_stress"].get(lc, {})
-            mid = e3.get("mid_plane_max_tension_mpa")
+            e3 = f3.root_stress[lc]
+            mid = e3.mid_plane_max_tension_mpa
             t.rows.append(
                 [
                     c.name,
@@ -117,20 +119,20 @@ def threed_table(run: RunData) -> Table | None:
                     num(two),
                     num(mid),
                     num(mid / two, ".3f") if mid and two else "–",
-                    num(e3.get("max_tension_mpa")),
-                    num(e3.get("max_tension_z_mm"), ".2f"),
-                    num(e3.get("section_scatter_pct"), ".1f"),
-                    str(f3.get("dofs", "–")),
+                    num(e3.max_tension_mpa),
+                    num(e3.max_tension_z_mm, ".2f"),
+                    num(e3.section_scatter_pct, ".1f"),
+                    str(f3.dofs),
                 ]
             )
-            for o in e3.get("outlier_sections", []):
+            for o in e3.outlier_sections:
                 t.note(
-                    f"{c.name}, {LOAD_CASE_LABELS[lc]}: the section z = {o['z_mm']:.2f} mm reads "
-                    f"{o['s1_mpa']:.1f} MPa, {o['departure_pct']:+.1f} % off its neighbours: a mesh artefact "
-                    f"at this 3D level, left out of the 3D maximum ({num(e3.get('max_tension_mpa'))} MPa without it)"
+                    f"{c.name}, {LOAD_CASE_LABELS[lc]}: the section z = {o.z_mm:.2f} mm reads "
+                    f"{o.s1_mpa:.1f} MPa, {o.departure_pct:+.1f} % off its neighbours: a mesh artefact "
+                    f"at this 3D level, left out of the 3D maximum ({num(e3.max_tension_mpa)} MPa without it)"
                     + (
                         "; the mid-plane value is read off the line through its neighbours."
-                        if e3.get("mid_plane_from_neighbours")
+                        if e3.mid_plane_from_neighbours
                         else "."
                     )
                 )
@@ -146,11 +148,12 @@ def threed_table(run: RunData) -> Table | None:
 
 def physics_3d(run: RunData) -> list[str]:
     """The 3D model statements of the cases (one per distinct text)."""
-    return [t for t in dict.fromkeys(c.metrics["fe3d"].get("physics", "") for c in cases_3d(run)) if t]
+    return [t for t in dict.fromkeys(c.record.fe3d.physics for c in cases_3d(run)) if t]
 
 
-def max_3d(case: CaseData, lc: str) -> dict:
-    return case.metrics["fe3d"]["root_stress"].get(lc, {})
+def max_3d(case: CaseData, lc: str) -> RootStress3D | None:
+    """The 3D root stress of one load case (None if the 3D segment did not solve it)."""
+    return case.record.fe3d.root_stress.get(lc)
 
 
 def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
@@ -211,8 +214,8 @@ def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
     tops = []
     for c in cases:
         e = max_3d(c, COMBINED)
-        if e.get("max_tension_mpa") is not None:
-            tops.append(f"{c.name} {e['max_tension_mpa']:.1f} MPa at z = {e['max_tension_z_mm']:.2f} mm")
+        if e is not None:
+            tops.append(f"{c.name} {e.max_tension_mpa:.1f} MPa at z = {e.max_tension_z_mm:.2f} mm")
     dashed = (
         f"dashed: the 2D value of the same case ({_plane(run)}, finest mesh level)"
         if with_2d
@@ -248,17 +251,17 @@ def _side_notes(case: CaseData) -> str:
 def critical_point_3d(case: CaseData, lc: str) -> np.ndarray | None:
     """(x, y, z) of the central tooth's root maximum of one load case, mm (root_stress_3d.csv)."""
     e, r = max_3d(case, lc), case.root_3d
-    if r is None or e.get("max_tension_mpa") is None or f"{lc}_s1" not in r:
+    if r is None or e is None or f"{lc}_s1" not in r:
         return None
-    at = e["max_tension_at"]
+    at = e.max_tension_at
     sel = np.flatnonzero(
-        (r["side"] == at["side"])
-        & (r["segment"] == at["segment"])
-        & (np.abs(r["z_mm"] - e["max_tension_z_mm"]) < 1e-6)
+        (r["side"] == at.side)
+        & (r["segment"] == at.segment)
+        & (np.abs(r["z_mm"] - e.max_tension_z_mm) < 1e-6)
     )
     if not len(sel):
         return None
     # the CSV keeps 9 digits: the row whose stress and radius match the summary's maximum
-    miss = np.abs(r[f"{lc}_s1"][sel] - e["max_tension_mpa"]) + np.abs(r["r_mm"][sel] - at["radius_mm"])
+    miss = np.abs(r[f"{lc}_s1"][sel] - e.max_tension_mpa) + np.abs(r["r_mm"][sel] - at.radius_mm)
     i = sel[np.argmin(miss)]
     return np.array([r["x_mm"][i], r["y_mm"][i], r["z_mm"][i]])

@@ -16,12 +16,13 @@ from pipeline.layout import adjust
 from pipeline.report.data import RunData
 from pipeline.report.figures import DPI, case_colors, subplots, to_base64
 from pipeline.report.fmt import Table, num
+from pipeline.report.records import FatigueFactors, FatigueRecord, Material
 
 NOT_CONVERGED = "not converged"
 
 
-def _fatigue(run: RunData) -> dict:
-    return {c.name: c.metrics.get("fatigue") for c in run.ok_cases if c.metrics.get("fatigue")}
+def _fatigue(run: RunData) -> dict[str, FatigueRecord]:
+    return {c.name: c.record.fatigue for c in run.ok_cases if c.record.fatigue is not None}
 
 
 def material_table(run: RunData) -> Table | None:
@@ -52,27 +53,27 @@ def material_table(run: RunData) -> Table | None:
     )
     seen = set()
     for v in fat.values():
-        m, f = v["material"], v["endurance_factors"]
-        key = (m["designation"], round(v["endurance_limit_mpa"], 6))
+        m, f = v.material, v.endurance_factors
+        key = (m.designation, round(v.endurance_limit_mpa, 6))
         if key in seen:
             continue
         seen.add(key)
         t.rows.append(
             [
-                m["designation"],
-                m["condition"],
+                m.designation,
+                m.condition,
                 _source_cell(t, m),
-                num(m["youngs_modulus_mpa"], ".0f"),
-                num(m["ultimate_strength_mpa"], ".0f"),
-                num(m["yield_strength_mpa"], ".0f"),
-                f"{num(m['endurance_limit_mpa'], '.0f')} {t.note(m['endurance_basis'])}",
-                num(f["surface_ka"], ".3f"),
-                num(f["size_kb"], ".3f"),
-                num(f["load_kc"], ".2f"),
-                num(f["temperature_kd"], ".2f"),
-                num(f["reliability_ke"], ".3f"),
-                num(f["miscellaneous_kf"], ".2f"),
-                num(v["endurance_limit_mpa"], ".0f"),
+                num(m.youngs_modulus_mpa, ".0f"),
+                num(m.ultimate_strength_mpa, ".0f"),
+                num(m.yield_strength_mpa, ".0f"),
+                f"{num(m.endurance_limit_mpa, '.0f')} {t.note(m.endurance_basis)}",
+                num(f.surface_ka, ".3f"),
+                num(f.size_kb, ".3f"),
+                num(f.load_kc, ".2f"),
+                num(f.temperature_kd, ".2f"),
+                num(f.reliability_ke, ".3f"),
+                num(f.miscellaneous_kf, ".2f"),
+                num(v.endurance_limit_mpa, ".0f"),
             ]
         )
     t.note(
@@ -83,18 +84,18 @@ def material_table(run: RunData) -> Table | None:
     return t
 
 
-def _source_cell(t: Table, m: dict):
+def _source_cell(t: Table, m: Material):
     """The source, marked when its strengths were not checked against a copy of it."""
-    check = m.get("verification")
+    check = m.verification
     if not check:
-        return m["source"]
+        return m.source
     if not check.startswith("NOT verified"):
-        return f"{m['source']} {t.note(check)}"
-    return {"text": f"{m['source']} (strengths NOT verified {t.note(check)})", "cls": "nc"}
+        return f"{m.source} {t.note(check)}"
+    return {"text": f"{m.source} (strengths NOT verified {t.note(check)})", "cls": "nc"}
 
 
-def _factor(v: dict) -> str:
-    return f"{v['fatigue_safety']:.2f} ± {v['fatigue_safety_error']:.2f}"
+def _factor(f: FatigueFactors) -> str:
+    return f"{f.fatigue_safety:.2f} ± {num(f.fatigue_safety_error, '.2f')}"
 
 
 def verdict_table(run: RunData) -> Table | None:
@@ -102,7 +103,7 @@ def verdict_table(run: RunData) -> Table | None:
     fat = _fatigue(run)
     if not fat:
         return None
-    crit = next(iter(fat.values()))["criterion"]
+    crit = next(iter(fat.values())).criterion
     t = Table(
         f"Fatigue (rated torque) and yield (peak torque) safety factors of the tooth root, critical point of the "
         f"whole ring. Chosen criterion: {criteria.CRITERION_NAMES[crit]}; ± is the factor's error from the "
@@ -125,55 +126,56 @@ def verdict_table(run: RunData) -> Table | None:
         tid="tab-verdict",
     )
     for c in run.cases:
-        v = (c.metrics or {}).get("fatigue") if c.ok else None
         if not c.ok:
             t.rows.append([c.name, {"text": "failed", "cls": "fail"}, *[""] * 11])
             continue
-        if v is None or v["status"] != "ok":
-            reason = "not run" if v is None else v.get("reason", v["status"])
-            cls = "nc" if v is not None and v["status"] == "not converged" else ""
+        v = c.record.fatigue
+        if v is None or not v.ok:
+            reason = "not run" if v is None else (v.reason or v.status)
+            cls = "nc" if v is not None and v.status == "not converged" else ""
             t.rows.append(
                 [
                     c.name,
-                    {"text": f"{v['status'] if v else 'not run'} {t.note(reason)}", "cls": cls},
+                    {"text": f"{v.status if v else 'not run'} {t.note(reason)}", "cls": cls},
                     *[""] * 11,
                 ]
             )
             continue
-        bc, cr, st = v["fatigue_safety_by_criterion"], v["critical"], v["states"]
-        i = next(k for k, s in enumerate(st["rated"]["side"]) if s == cr["side"])
+        f = v.factors
+        bc, cr, st = f.fatigue_safety_by_criterion, f.critical, f.states
+        i = f.state_index()
         t.rows.append(
             [
                 c.name,
-                {"text": _factor(v), "cls": "fail" if v["fatigue_safety"] < 1 else ""},
+                {"text": _factor(f), "cls": "fail" if f.fatigue_safety < 1 else ""},
                 num(bc["goodman"], ".2f"),
                 num(bc["gerber"], ".2f"),
                 num(bc["asme_elliptic"], ".2f"),
-                {"text": num(v["yield_safety"], ".2f"), "cls": "fail" if v["yield_safety"] < 1 else ""},
-                f"{cr['tooth']} ({cr['side']})",
-                num(cr["phi_deg"], ".1f"),
-                num(cr["alternating_mpa"], ".0f"),
-                num(cr["mean_mpa"], ".0f"),
-                num(st["no_load"]["fatigue_safety"][crit][i], ".2f") if "no_load" in st else "–",
-                num(st["peak"]["fatigue_safety"][crit][i], ".2f") if "peak" in st else "–",
+                {"text": num(f.yield_safety, ".2f"), "cls": "fail" if f.yield_safety < 1 else ""},
+                f"{cr.tooth} ({cr.side})",
+                num(cr.phi_deg, ".1f"),
+                num(cr.alternating_mpa, ".0f"),
+                num(cr.mean_mpa, ".0f"),
+                num(st["no_load"].fatigue_safety[crit][i], ".2f") if "no_load" in st else "–",
+                num(st["peak"].fatigue_safety[crit][i], ".2f") if "peak" in st else "–",
             ]
         )
-        for n in v.get("notes", []):
+        for n in f.notes:
             t.note(f"{c.name}: {n}")
     return t
 
 
 def fig_haigh(run: RunData) -> str | None:
     """Haigh diagram: the chosen criterion's line, Langer's yield line and every profile's critical point."""
-    fat = {k: v for k, v in _fatigue(run).items() if v["status"] == "ok"}
+    fat = {k: v.factors for k, v in _fatigue(run).items() if v.ok}
     if not fat:
         return None
-    v0 = next(iter(fat.values()))
+    v0 = next(v for v in _fatigue(run).values() if v.ok)
     se, su, sy, crit = (
-        v0["endurance_limit_mpa"],
-        v0["ultimate_strength_mpa"],
-        v0["yield_strength_mpa"],
-        v0["criterion"],
+        v0.endurance_limit_mpa,
+        v0.factors.ultimate_strength_mpa,
+        v0.factors.yield_strength_mpa,
+        v0.criterion,
     )
     colors = case_colors(run)
     fig, ax = subplots(figsize=(10.0, 5.6), dpi=DPI)
@@ -181,18 +183,18 @@ def fig_haigh(run: RunData) -> str | None:
     ax.plot(sm, sa, "k-", lw=1.6, label=f"{criteria.CRITERION_NAMES[crit]} (n = 1)")
     lm, la = criteria.langer_line(sy)
     ax.plot(lm, la, color="0.45", ls="--", lw=1.2, label="Langer yield (n = 1)")
-    mmin = min(0.0, *(min(v["states"]["rated"]["mean_mpa"]) for v in fat.values()))
+    mmin = min(0.0, *(min(v.states["rated"].mean_mpa) for v in fat.values()))
     ax.plot([mmin, 0.0], [se, se], "k-", lw=1.6)  # compressive mean: S_e governs
     for k, (name, v) in enumerate(fat.items()):
-        cr = v["critical"]
+        cr = v.critical
         ms = max(11 - 2 * k, 4)  # shrinking markers: profiles that coincide stay visible
-        ax.plot(cr["mean_mpa"], cr["alternating_mpa"], "o", ms=ms, color=colors[name], label=f"{name}, rated")
-        st = v["states"]
-        i = next(k for k, s in enumerate(st["rated"]["side"]) if s == cr["side"])
+        ax.plot(cr.mean_mpa, cr.alternating_mpa, "o", ms=ms, color=colors[name], label=f"{name}, rated")
+        st = v.states
+        i = v.state_index()
         if "peak" in st:
             ax.plot(
-                st["peak"]["mean_mpa"][i],
-                st["peak"]["alternating_mpa"][i],
+                st["peak"].mean_mpa[i],
+                st["peak"].alternating_mpa[i],
                 "^",
                 ms=6,
                 mfc="none",
@@ -200,8 +202,8 @@ def fig_haigh(run: RunData) -> str | None:
             )
         if "no_load" in st:
             ax.plot(
-                st["no_load"]["mean_mpa"][i],
-                st["no_load"]["alternating_mpa"][i],
+                st["no_load"].mean_mpa[i],
+                st["no_load"].alternating_mpa[i],
                 "s",
                 ms=5,
                 mfc="none",
@@ -210,7 +212,7 @@ def fig_haigh(run: RunData) -> str | None:
     ax.plot([], [], "k^", mfc="none", label="peak torque")
     ax.plot([], [], "ks", mfc="none", label="no load (WG only)")
     ax.set_xlim(mmin - 0.05 * su, 1.02 * su)
-    ax.set_ylim(0, 1.1 * max(sy, max(v["critical"]["alternating_mpa"] for v in fat.values())))
+    ax.set_ylim(0, 1.1 * max(sy, max(v.critical.alternating_mpa for v in fat.values())))
     ax.set_xlabel("mean stress sigma_m [MPa]")
     ax.set_ylabel("alternating stress sigma_a [MPa]")
     ax.grid(alpha=0.3)
@@ -256,17 +258,16 @@ def summary_lines(run: RunData) -> list[str]:
     fat = _fatigue(run)
     parts = []
     for name, v in fat.items():
-        if v["status"] == "ok":
-            cr = v["critical"]
+        if v.ok:
+            f, cr = v.factors, v.factors.critical
             parts.append(
-                f"{name} {_factor(v)} (yield {v['yield_safety']:.2f}; tooth {cr['tooth']}, {cr['side']} root, "
-                f"phi {cr['phi_deg']:.0f}°)"
+                f"{name} {_factor(f)} (yield {f.yield_safety:.2f}; tooth {cr.tooth}, {cr.side} root, "
+                f"phi {cr.phi_deg:.0f}°)"
             )
         else:
-            reason = v.get("reason")
-            parts.append(f"{name} {v['status']}" + (f" ({reason})" if reason else ""))
+            parts.append(f"{name} {v.status}" + (f" ({v.reason})" if v.reason else ""))
     if parts:
-        crit = criteria.CRITERION_NAMES[next(iter(fat.values()))["criterion"]]
+        crit = criteria.CRITERION_NAMES[next(iter(fat.values())).criterion]
         out.append(
             f"Fatigue safety factor ({crit}, rated torque; yield at peak torque): " + ", ".join(parts) + "."
         )
@@ -291,17 +292,17 @@ def verdict_context(run: RunData) -> dict:
         "ranking_sentences": sentences,
         "no_ranking_word": NO_RANKING,
         "why": [{"case": c.name, "text": why(c.row, [d.row for d in run.cases])} for c in run.cases],
-        "verdict_basis": v0["basis"] if v0 else "",
+        "verdict_basis": v0.basis if v0 else "",
         "verdict_life": (
-            f"{v0['life_hours']:g} h at {v0['input_speed_rpm']:g} r/min input: "
-            f"{2 * 60 * v0['life_hours'] * v0['input_speed_rpm']:.3g} root stress cycles (two per wave-generator "
+            f"{v0.life_hours:g} h at {v0.input_speed_rpm:g} r/min input: "
+            f"{2 * 60 * v0.life_hours * v0.input_speed_rpm:.3g} root stress cycles (two per wave-generator "
             "turn), far beyond the S-N knee (about 1e6), so the endurance limit governs"
             if v0
             else ""
         ),
         "verdict_torques": (
-            f"rated {v0['rated_torque_nm']:g} N m (fe.torque_nm), peak {v0['peak_torque_nm']:g} N m "
-            f"(fatigue.peak_torque_factor = {v0['peak_torque_factor']:g}); states: "
+            f"rated {v0.rated_torque_nm:g} N m (fe.torque_nm), peak {v0.peak_torque_nm:g} N m "
+            f"(fatigue.peak_torque_factor = {v0.peak_torque_factor:g}); states: "
             + ", ".join(LOAD_STATE_NAMES.values())
             if v0
             else ""
