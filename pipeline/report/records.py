@@ -357,7 +357,8 @@ def _typed(cls, data: Any, path: str, where: Path, writer: str):
         raise RecordError(f"{where}: field {field} {what} (written by {writer})") from None
 
 
-def _fatigue(d: dict, path: str, where: Path) -> FatigueRecord:
+def fatigue_record(d: dict, where: Path, path: str = "fatigue.") -> FatigueRecord:
+    """The kinematic verdict (metrics.json ``fatigue``); ``factors`` read only when it ran."""
     rec = _typed(FatigueRecord, {**d, "factors": None}, path, where, "pipeline.fatigue.stage")
     if rec.ok:
         factors = _typed(FatigueFactors, d, path, where, "pipeline.fatigue.verdict")
@@ -469,7 +470,7 @@ def case_record(metrics: dict, where: Path) -> CaseRecord:
         if "fe3d" in metrics
         else None,
         fe3d_error=metrics.get("fe3d_error"),
-        fatigue=_fatigue(metrics["fatigue"], "fatigue.", where) if metrics.get("fatigue") else None,
+        fatigue=fatigue_record(metrics["fatigue"], where) if metrics.get("fatigue") else None,
         fatigue_contact=ContactFatigueRecord(
             status=str(_get(fc, "status", "fatigue_contact.", where)),
             basis=str(_get(fc, "basis", "fatigue_contact.", where)),

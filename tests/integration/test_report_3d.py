@@ -124,6 +124,51 @@ def test_rebuilt_without_the_3d_vtu_it_shows_the_stage_pictures(results, tmp_pat
     _figure(html, "fig-3d-fillet-line")  # read from fillet_line_3d.csv, still there
 
 
+def test_typed_3d_record_reads_back_the_summary_row(results):
+    """The report's 3D block reads metrics.json fe3d through the typed record: every 3D
+    number of the summary row is found again there (a renamed field fails here)."""
+    from pipeline.report.data import read_run
+
+    run = read_run(results)
+    (case,) = run.ok_cases
+    f3, row = case.record.fe3d, case.row
+    assert f3 is not None and case.record.has_fe3d and f3.is_configured_segment
+    assert f3.dofs == row["fe3d_dofs"] and f3.physics.startswith("3D")
+    assert tuple(f3.root_stress) == run.load_cases  # the 3D segment solved the 2D load cases, in order
+    for lc, e in f3.root_stress.items():
+        # exact: the same floats written twice by pipeline.fe3d.outputs
+        assert e.mid_plane_max_tension_mpa == row[f"fe3d_{lc}_mid_plane_max_tension_mpa"]
+        assert e.max_tension_mpa == row[f"fe3d_{lc}_max_tension_mpa"]
+        assert e.max_tension_z_mm == row[f"fe3d_{lc}_max_tension_z_mm"]
+        assert e.max_tension_at.side in ("drive", "coast")
+
+
+@pytest.mark.parametrize(
+    ("block", "field"),
+    [
+        ("root_stress.combined", "max_tension_z_mm"),
+        ("root_stress.tooth_load.max_tension_at", "radius_mm"),
+        ("", "dofs"),
+    ],
+)
+def test_a_renamed_3d_field_is_a_one_line_error(results, block, field):
+    """A field renamed on the writing side is a RecordError naming it, not a blank cell."""
+    from pipeline.report.records import RecordError, case_record
+
+    path = results / "involute" / "metrics.json"
+    metrics = json.loads(path.read_text(encoding="utf-8"))
+    d = metrics["fe3d"]
+    for k in filter(None, block.split(".")):
+        d = d[k]
+    d[field + "_renamed"] = d.pop(field)
+    where = ".".join(filter(None, ["fe3d", block, field]))
+    with pytest.raises(
+        RecordError, match=rf"field {re.escape(where)} missing \(written by pipeline.fe3d"
+    ) as err:
+        case_record(metrics, path)
+    assert "\n" not in str(err.value)
+
+
 def test_a_3d_mesh_that_cannot_fit_is_refused_before_meshing_and_2d_results_stand(tmp_path, monkeypatch):
     """The tetrahedron count is estimated from the size rule before gmsh meshes in 3D; over
     the memory budget the 3D stage stops with one line and the case keeps its 2D results."""
