@@ -1,9 +1,21 @@
-"""The one module that owns the results folder: its layout, every write, and the typed
-read-back the report uses (:mod:`pipeline.artifacts_read`).
+"""The one module that owns the results folder: its layout (file names), its folders, and
+every write into it.
 
 Output folders are created whole or not at all and never overwritten: a run folder is
 new (:func:`create_run_folder`), a ``profile`` folder is staged and renamed
 (:func:`staged_folder`); the manifest carries the run's status and is written atomically.
+
+Other modules compute a file's content and hand it here to be written: text, CSV rows,
+JSON, bytes, or an object a library writes itself (a matplotlib figure, a meshio mesh,
+NumPy arrays, an ezdxf document, a pyvista plotter's screenshot), each through one
+function below, which times the write and logs its size (debug level).
+:func:`pipeline.stages.outputs.write_case` says which files a case holds;
+tests/unit/test_artifacts_writes.py fails on a write anywhere else in ``pipeline/``.
+The report reads a run back through :mod:`pipeline.report.data` and the typed records
+of :mod:`pipeline.report.records`.
+
+This is a bottom layer: it imports nothing of the pipeline but its errors and the
+summary-table formatter, so every layer may call it.
 """
 
 from __future__ import annotations
@@ -11,14 +23,21 @@ from __future__ import annotations
 import contextlib
 import csv
 import json
+import logging
+import math
 import os
 import secrets
 import shutil
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from pipeline.errors import OutputError
+
+logger = logging.getLogger(__name__)
 
 
 def check_new(out: Path) -> None:
@@ -75,6 +94,148 @@ def staged_folder(out: Path) -> Iterator[Path]:
         raise
 
 
+# ---- writing one file: every write of a results folder goes through these -----------------
+
+
+@contextlib.contextmanager
+def _writing(path: Path) -> Iterator[Path]:
+    """Time one file's write; its size and time at debug level."""
+    t0 = time.perf_counter()
+    yield Path(path)
+    if logger.isEnabledFor(logging.DEBUG):
+        size = Path(path).stat().st_size if Path(path).is_file() else 0
+        logger.debug("wrote %s (%d bytes, %.3f s)", path, size, time.perf_counter() - t0)
+
+
+def write_text(path: Path, text: str) -> Path:
+    """A UTF-8 text file."""
+    with _writing(path) as p:
+        p.write_text(text, encoding="utf-8")
+    return p
+
+
+def write_bytes(path: Path, data: bytes) -> Path:
+    """A file of the given bytes."""
+    with _writing(path) as p:
+        p.write_bytes(data)
+    return p
+
+
+def write_text_atomic(path: Path, text: str) -> Path:
+    """A UTF-8 text file through a temporary sibling and a rename (a reader never sees half a
+    file; an older file of the name, e.g. a rebuilt report, is replaced whole)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+    with _writing(path):
+        try:
+            tmp.write_text(text, encoding="utf-8")
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
+    return path
+
+
+def write_csv(path: Path, header: Sequence[Any], rows: Iterable[Sequence[Any]]) -> Path:
+    """A CSV file: the header row, then ``rows`` (cells as given, ``csv`` quoting)."""
+    with _writing(path) as p, p.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+    return p
+
+
+def write_dict_csv(path: Path, rows: list[dict], *, fieldnames: Sequence[str] | None = None) -> Path:
+    """Rows of dicts as a CSV file (header: ``fieldnames``, default the first row's keys;
+    a missing key is an empty cell)."""
+    with _writing(path) as p, p.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]) if fieldnames is None else list(fieldnames))
+        w.writeheader()
+        w.writerows(rows)
+    return p
+
+
+def _clean(value):
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def write_json(path: Path, data: dict) -> Path:
+    """JSON with NaN/inf written as null (strict JSON), numpy scalars as plain numbers."""
+    return write_text(path, json.dumps(_clean(data), indent=2, allow_nan=False) + "\n")
+
+
+def write_figure(path: Path, fig, **savefig_kw) -> Path:
+    """A matplotlib figure (``savefig_kw``: dpi, format ... as :meth:`Figure.savefig` takes)."""
+    with _writing(path) as p:
+        fig.savefig(p, **savefig_kw)
+    return p
+
+
+def write_mesh(path: Path, mesh, **meshio_kw) -> Path:
+    """A meshio mesh (``meshio_kw``: file_format, binary, compression ... as ``meshio.write``)."""
+    import meshio
+
+    with _writing(path) as p:
+        meshio.write(p, mesh, **meshio_kw)
+    return p
+
+
+def write_npz(path: Path, **arrays) -> Path:
+    """NumPy arrays, compressed (``numpy.savez_compressed``)."""
+    with _writing(path) as p:
+        np.savez_compressed(p, **arrays)
+    return p
+
+
+def write_parquet(path: Path, table) -> Path:
+    """A pyarrow table as Parquet."""
+    import pyarrow.parquet as pq
+
+    with _writing(path) as p:
+        pq.write_table(table, p)
+    return p
+
+
+def write_dxf(path: Path, doc) -> Path:
+    """An ezdxf document."""
+    with _writing(path) as p:
+        doc.saveas(p)
+    return p
+
+
+def write_screenshot(path: Path, plotter) -> Path:
+    """A pyvista plotter's off-screen picture."""
+    with _writing(path) as p:
+        plotter.screenshot(str(p))
+    return p
+
+
+def copy_file(src: Path, dest: Path) -> Path:
+    """A copy of ``src`` (e.g. the config as given)."""
+    with _writing(dest) as p:
+        shutil.copyfile(src, p)
+    return p
+
+
+def make_folder(path: Path) -> Path:
+    """A sub-folder of a case folder (kept if it exists: a case folder's parts are new with it)."""
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def log_handler(path: Path, *, mode: str = "a") -> logging.FileHandler:
+    """The logging handler that writes a folder's ``run.log``."""
+    return logging.FileHandler(Path(path), mode=mode, encoding="utf-8")
+
+
 # ---- the run folder: what is written where ---------------------------------------------
 #
 # <run>/config.toml (the input as given), resolved_config.json, manifest.json (status
@@ -114,9 +275,11 @@ def create_run_folder(out: Path) -> Path:
 
 def write_json_atomic(path: Path, data: dict) -> None:
     """Write JSON through a temporary file and a rename (a reader never sees half a file)."""
+    path = Path(path)
     tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=str) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    with _writing(path):
+        tmp.write_text(json.dumps(data, indent=2, default=str) + "\n", encoding="utf-8")
+        os.replace(tmp, path)
 
 
 def write_manifest(out: Path, manifest: dict) -> None:
@@ -126,9 +289,7 @@ def write_manifest(out: Path, manifest: dict) -> None:
 
 def write_run_inputs(out: Path, config_path: Path, resolved: dict) -> None:
     """The input config as given and the resolved (validated, defaults filled) config."""
-    from pipeline.export import write_json
-
-    shutil.copyfile(config_path, Path(out) / CONFIG_COPY)
+    copy_file(config_path, Path(out) / CONFIG_COPY)
     write_json(Path(out) / RESOLVED_CONFIG, resolved)
 
 
@@ -143,8 +304,6 @@ def make_case_folders(out: Path, names: list[str]) -> dict[str, Path]:
 def write_summary(out: Path, rows: list[dict], *, ranking: dict | None = None) -> None:
     """summary.json (every column at full precision, and the profile ranking when given)
     and the rounded tables summary.csv (results) and timings.csv (times)."""
-    from pipeline.export import write_json
-
     data: dict = {"cases": rows}
     if ranking is not None:
         data["ranking"] = ranking
@@ -168,120 +327,12 @@ def write_summary_tables(folder: Path, rows: list[dict]) -> tuple[Path, Path]:
         (SUMMARY_CSV, res_keys, lambda r, k: cell(r, k)),
         (TIMINGS_CSV, time_keys, lambda r, k: cell(r, k) if k in ("case", "status") else seconds(r.get(k))),
     ):
-        path = Path(folder) / name
-        with path.open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(cols)
-            for r in rows:
-                w.writerow([fmt(r, k) for k in cols])
-        out.append(path)
+        out.append(write_csv(Path(folder) / name, cols, ([fmt(r, k) for k in cols] for r in rows)))
     return out[0], out[1]
-
-
-def write_case(
-    folder: Path, result, *, pictures_3d: bool = True, fields: str = "finest", compression: str = "none"
-) -> dict[str, float]:
-    """Every file of one case but metrics.json (``result``: a
-    :class:`pipeline.stages.case.CaseResult`); returns the seconds per output stage.
-    ``fields`` / ``compression``: the ``[output]`` table (:mod:`pipeline.config_output`):
-    ``"none"`` leaves out solution.vtu and mesh.msh.
-
-    Runs in the case's worker with the solutions still in memory: the place to render
-    per-case pictures (the 3D stage's are, through ``write_outputs_3d``).
-    """
-    from pipeline import export
-    from pipeline.fe import outputs as fe_outputs
-    from pipeline.fe.stress_images import write_stress_images
-    from pipeline.kinematics import write_engagement_outputs
-
-    folder = Path(folder)
-    seconds: dict[str, float] = {}
-
-    def timed(name: str, fn, *args, **kw) -> None:
-        t0 = time.perf_counter()
-        fn(*args, **kw)
-        seconds[name] = seconds.get(name, 0.0) + time.perf_counter() - t0
-
-    timed("geometry.outputs", export.write_geometry_outputs, folder, result.geometry, whole_gear=False)
-    timed("engagement.outputs", write_engagement_outputs, result.engagement.result, folder)
-    res = result.segment.fe2d
-    if res is not None:
-        fine = res.levels[-1]
-
-        def segment_files() -> None:
-            if fields != "none":
-                comp = None if compression == "none" else compression
-                fe_outputs.write_solution_vtu(folder / SOLUTION_VTU, fine.solution, compression=comp)
-                fe_outputs.write_mesh_msh(folder / MESH_MSH, fine.mesh)
-            fe_outputs.write_samples_csv(folder / ROOT_STRESS_CSV, fine.samples)
-            write_stress_images(
-                folder / STRESS_IMAGES_NPZ, fine.solution, res.summary, fine.samples, result.geometry.numbers
-            )
-
-        timed("outputs.segment", segment_files)
-    if result.ring is not None:
-        timed(
-            "outputs.ring", fe_outputs.write_samples_csv, folder / RING_ROOT_STRESS_CSV, result.ring.samples
-        )
-    if result.contact is not None:
-        timed("outputs.contact", write_contact, folder / CONTACT_DIR, result.contact)
-    if result.fe3d is not None and result.fe3d.result is not None:
-        from pipeline.fe3d.outputs import write_outputs_3d
-
-        timed("outputs.fe3d", write_outputs_3d, folder, result.fe3d.result, pictures=pictures_3d)
-    return seconds
-
-
-def write_contact(folder: Path, stage) -> None:
-    """A case's ``contact/`` folder (``stage``: a :class:`pipeline.stages.contact.ContactStage`):
-
-    - ``contact_teeth.csv``: one row per torque and flexspline tooth: angle from the major
-      axis (ccw, deg), contact force of the tooth (resultant), its drive-flank, coast-flank
-      and tip parts [N, whole face width], and its largest root stress [MPa];
-    - ``contact_windup.csv``: torque [N m] against output rotation [rad] with and without
-      the cup stand-in's twist;
-    - ``contact.json``: ``stage.summary()`` (:func:`pipeline.stages.contact.contact_summary`,
-      also in metrics.json).
-    A failed solve writes only ``contact.json`` with its error.
-    """
-    from pipeline.export import write_json
-
-    folder = Path(folder)
-    folder.mkdir(exist_ok=True)
-    if stage.result is not None:
-        r = stage.result
-        with (folder / CONTACT_TEETH_CSV).open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(
-                ["torque_nm", "tooth", "phi_deg", "force_n", "drive_n", "coast_n", "tip_n", "root_stress_mpa"]
-            )
-            for s in r.steps:
-                for j in range(len(r.phi_deg)):
-                    w.writerow(
-                        [
-                            f"{s.torque_nm:.10g}",
-                            j,
-                            f"{r.phi_deg[j]:.10g}",
-                            f"{s.tooth_force_n[j]:.10g}",
-                            f"{s.drive_force_n[j]:.10g}",
-                            f"{s.coast_force_n[j]:.10g}",
-                            f"{s.tip_force_n[j]:.10g}",
-                            "" if s.root_stress_mpa is None else f"{s.root_stress_mpa[j]:.10g}",
-                        ]
-                    )
-        wu = r.windup
-        with (folder / CONTACT_WINDUP_CSV).open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(["torque_nm", "rotation_rad", "rotation_mesh_rim_rad"])
-            for t, a, b in zip(wu["torque_nm"], wu["rotation_rad"], wu["rotation_mesh_rad"], strict=True):
-                w.writerow([f"{t:.10g}", f"{a:.10g}", f"{b:.10g}"])
-    write_json(folder / CONTACT_JSON, stage.summary())
 
 
 def write_metrics(folder: Path, metrics: dict) -> None:
     """A case's metrics.json (written last: its presence means the case's files are complete)."""
-    from pipeline.export import write_json
-
     write_json(Path(folder) / METRICS, metrics)
 
 
@@ -292,7 +343,7 @@ def write_case_files(folder: Path, files: Mapping[str, bytes]) -> None:
     for rel in sorted(files, key=lambda r: r == METRICS):
         dest = folder / rel
         dest.parent.mkdir(parents=True, exist_ok=True)
-        dest.write_bytes(files[rel])
+        write_bytes(dest, files[rel])
 
 
 def copy_case_folder(src: Path, folder: Path) -> None:

@@ -1,25 +1,24 @@
-"""Writers for the geometry stage outputs: CSV, JSON and DXF (mm throughout)."""
+"""Writers for the geometry stage outputs: CSV, JSON and DXF (mm throughout), written through
+:mod:`pipeline.artifacts`."""
 
 from __future__ import annotations
 
-import csv
-import json
-import math
 from pathlib import Path
 
 import numpy as np
 
+from pipeline import artifacts
 from pipeline.geometry.outline import ToothOutline
 from pipeline.geometry.rack import RackProfile
 
 
 def write_points_csv(path: Path, points: np.ndarray, names) -> None:
     """``x_mm, y_mm, segment`` rows, full float precision."""
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(["x_mm", "y_mm", "segment"])
-        for (x, y), n in zip(points, names, strict=True):
-            w.writerow([repr(float(x)), repr(float(y)), n])
+    artifacts.write_csv(
+        path,
+        ["x_mm", "y_mm", "segment"],
+        ([repr(float(x)), repr(float(y)), n] for (x, y), n in zip(points, names, strict=True)),
+    )
 
 
 def write_rack_csv(path: Path, rack: RackProfile) -> None:
@@ -32,23 +31,6 @@ def write_tooth_csv(path: Path, outline: ToothOutline) -> None:
     """The whole tooth (left space middle to right space middle)."""
     pts, names = outline.full_tooth()
     write_points_csv(path, pts, names)
-
-
-def _clean(value):
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def write_json(path: Path, data: dict) -> None:
-    """JSON with NaN/inf written as null (strict JSON)."""
-    path.write_text(json.dumps(_clean(data), indent=2, allow_nan=False) + "\n", encoding="utf-8")
 
 
 def write_tooth_dxf(path: Path, outline: ToothOutline) -> None:
@@ -68,14 +50,14 @@ def write_tooth_dxf(path: Path, outline: ToothOutline) -> None:
             run = pts[start : min(i + 1, len(pts))]
             msp.add_lwpolyline([tuple(map(float, p)) for p in run], dxfattribs={"layer": layer})
             start = i
-    doc.saveas(path)
+    artifacts.write_dxf(path, doc)
 
 
 def write_geometry_outputs(folder: Path, g, whole_gear: bool = True) -> None:
     """Everything the geometry stage writes for one case (``g``: CaseGeometry)."""
     from pipeline import plots
 
-    write_json(folder / "profile.json", g.numbers)
+    artifacts.write_json(folder / "profile.json", g.numbers)
     write_rack_csv(folder / "rack.csv", g.rack)
     write_tooth_csv(folder / "tooth.csv", g.flexspline)
     write_tooth_csv(folder / "cs_tooth.csv", g.circular)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from pipeline import artifacts
 from pipeline.families import registry
 from pipeline.geometry.outline import ToothOutline
 from pipeline.geometry.rack import RackProfile
@@ -94,7 +95,7 @@ def plot_rack(path: Path, rack: RackProfile, title: str) -> None:
     ax.set_title(f"{title}: {rack.family} tool profile (m = {m:g} mm)\n{params}", fontsize=8, y=1.0)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=130)
+    artifacts.write_figure(path, fig, dpi=130)
 
 
 def _rotate(points: np.ndarray, angle: float) -> np.ndarray:
@@ -142,7 +143,7 @@ def plot_tooth(path: Path, fs: ToothOutline, cs: ToothOutline | None, title: str
     )
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=130)
+    artifacts.write_figure(path, fig, dpi=130)
 
 
 def plot_gear(path: Path, fs: ToothOutline, cs: ToothOutline | None, title: str) -> None:
@@ -180,7 +181,7 @@ def plot_gear(path: Path, fs: ToothOutline, cs: ToothOutline | None, title: str)
         a.set_xlabel("x [mm]")
         a.set_ylabel("y [mm]")
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    artifacts.write_figure(path, fig, dpi=130)
 
 
 def plot_overlay(path: Path, teeth: dict[str, ToothOutline], title: str) -> None:
@@ -209,4 +210,4 @@ def plot_overlay(path: Path, teeth: dict[str, ToothOutline], title: str) -> None
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    artifacts.write_figure(path, fig, dpi=130)

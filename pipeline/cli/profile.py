@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import shutil
 import time
 from datetime import UTC, datetime
 from pathlib import Path
 
+from pipeline import artifacts
 from pipeline.artifacts import check_new, staged_folder
 from pipeline.config import load_config
 
@@ -37,8 +37,8 @@ def run(args: argparse.Namespace) -> int:
     geoms = check_geometries(cfg)  # all errors before writing
     t_geom = time.perf_counter() - t0
     with staged_folder(args.out) as tmp:
-        shutil.copyfile(args.config, tmp / "config.toml")
-        export.write_json(tmp / "resolved_config.json", cfg.model_dump(mode="json"))
+        artifacts.copy_file(args.config, tmp / artifacts.CONFIG_COPY)
+        artifacts.write_json(tmp / artifacts.RESOLVED_CONFIG, cfg.model_dump(mode="json"))
         for g in geoms:
             d = tmp / g.name
             d.mkdir()

@@ -107,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
     }
     artifacts.write_manifest(out, manifest)
     artifacts.write_run_inputs(out, args.config, cfg.model_dump(mode="json"))
-    handler = logging.FileHandler(out / artifacts.RUN_LOG, encoding="utf-8")
+    handler = artifacts.log_handler(out / artifacts.RUN_LOG)
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
     root = logging.getLogger()
     root.addHandler(handler)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pipeline import artifacts
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("verify", help="run the FE verification cases (analytic and published references)")
@@ -35,5 +37,5 @@ def run(args: argparse.Namespace) -> int:
     print("error = (computed - reference) / |reference| unless marked abs\n")
     print(format_checks(checks, skipped))
     if html_path is not None:
-        html_path.write_text(format_checks_html(checks, skipped, title))
+        artifacts.write_text(html_path, format_checks_html(checks, skipped, title))
     return 0 if all(c.passed for c in checks) else 1

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import meshio
 import numpy as np
 
+from pipeline import artifacts
 from pipeline.fe.dofs import component_indices
 from pipeline.fe.flexspline import Solution
 
@@ -36,18 +36,16 @@ def write_solution_vtu(path: Path, sol: Solution, *, compression: str | None = N
         data[f"{case}_von_mises_mpa"] = np.asarray(s.von_mises)
     # uncompressed binary by default: zlib took 0.7 s of a 0.75 s write on the default
     # segment (20 MB instead of 33 MB); ParaView and pyvista read all three
-    meshio.write(path, meshio.Mesh(pts, cells, point_data=data), file_format="vtu", compression=compression)
+    artifacts.write_mesh(
+        path, meshio.Mesh(pts, cells, point_data=data), file_format="vtu", compression=compression
+    )
 
 
 def write_samples_csv(path: Path, samples: dict) -> None:
     """One row per probed root point; columns as in :func:`pipeline.fe.root_sampling.sample_root`."""
     keys = list(samples)
     n = len(samples[keys[0]])
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(keys)
-        for i in range(n):
-            w.writerow([_fmt(samples[k][i]) for k in keys])
+    artifacts.write_csv(path, keys, ([_fmt(samples[k][i]) for k in keys] for i in range(n)))
 
 
 def _fmt(v):
@@ -74,4 +72,6 @@ def write_mesh_msh(path: Path, mesh: meshio.Mesh) -> None:
         cell_data={"gmsh:physical": phys, "gmsh:geometrical": phys},
         field_data=field_data,
     )
-    meshio.write(path, out, file_format="gmsh22", binary=True)  # ascii took 1 s for 0.4 M DOFs, binary 0.03 s
+    artifacts.write_mesh(
+        path, out, file_format="gmsh22", binary=True
+    )  # ascii took 1 s for 0.4 M DOFs, binary 0.03 s

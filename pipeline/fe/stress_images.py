@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline import artifacts
 from pipeline.fe.load_cases import COMBINED, WAVE_GENERATOR
 
 logger = logging.getLogger(__name__)
@@ -206,5 +207,5 @@ def write_stress_images(
     except Exception as exc:  # pictures are not results: the case stands without them
         logger.warning("stress images not sampled: %s: %s", type(exc).__name__, exc)
         return False
-    np.savez_compressed(path, load_cases=np.array(load_cases), **imgs)
+    artifacts.write_npz(path, load_cases=np.array(load_cases), **imgs)
     return True

@@ -13,13 +13,13 @@
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Sequence
 from pathlib import Path
 
 import meshio
 import numpy as np
 
+from pipeline import artifacts
 from pipeline.fe3d.root import fillet_line, section_outliers
 
 
@@ -48,7 +48,7 @@ def write_solution_vtu_3d(path: Path, res) -> None:
     mesh = meshio.Mesh(
         res.solution.xyz, [meshio.CellBlock(kind, nodes.astype(np.int64))], point_data=_point_data(res)
     )
-    meshio.write(path, mesh, file_format="vtu")
+    artifacts.write_mesh(path, mesh, file_format="vtu")
 
 
 def _fmt(v):
@@ -62,11 +62,9 @@ def _fmt(v):
 def write_columns_csv(path: Path, columns: dict) -> None:
     """CSV of equal-length columns (the first row holds the names)."""
     keys = list(columns)
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(keys)
-        for i in range(len(columns[keys[0]])):
-            w.writerow([_fmt(columns[k][i]) for k in keys])
+    artifacts.write_csv(
+        path, keys, ([_fmt(columns[k][i]) for k in keys] for i in range(len(columns[keys[0]])))
+    )
 
 
 def fillet_line_columns(res) -> dict:
@@ -116,7 +114,7 @@ def render_pictures(folder: Path, res, cases: Sequence[str] | None = None) -> li
         p.reset_camera()
         p.camera.zoom(1.3)
         path = Path(folder) / f"stress_3d_{case}.png"
-        p.screenshot(str(path))
+        artifacts.write_screenshot(path, p)
         p.close()
         out.append(path)
     return out

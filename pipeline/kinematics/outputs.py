@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from pathlib import Path
 
+from pipeline import artifacts
 from pipeline.kinematics.engagement import EngagementResult
 from pipeline.kinematics.plots import plot_backlash, plot_clearance, plot_trajectory
 
@@ -24,11 +24,7 @@ def _clean(value):
 
 def write_csv(path: Path, rows: list[dict]) -> Path:
     """Rows with identical keys as a CSV file (header from the first row)."""
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    return Path(path)
+    return artifacts.write_dict_csv(Path(path), rows)
 
 
 def write_engagement_outputs(result: EngagementResult, folder: str | Path) -> dict[str, Path]:
@@ -46,13 +42,13 @@ def write_engagement_outputs(result: EngagementResult, folder: str | Path) -> di
         The written files by role.
     """
     out = Path(folder)
-    out.mkdir(parents=True, exist_ok=True)
+    out = artifacts.make_folder(out)
     files = {
         "engagement_csv": write_csv(out / "engagement.csv", result.engagement_rows()),
         "trajectory_csv": write_csv(out / "trajectory.csv", result.trajectory_rows()),
     }
     summary = out / "engagement.json"
-    summary.write_text(json.dumps(_clean(result.summary()), indent=2) + "\n", encoding="utf-8")
+    artifacts.write_text(summary, json.dumps(_clean(result.summary()), indent=2) + "\n")
     files["summary_json"] = summary
     files["trajectory_png"] = plot_trajectory(result, out / "trajectory.png")
     files["clearance_png"] = plot_clearance(result, out / "clearance.png")

@@ -15,6 +15,7 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
+from pipeline import artifacts
 from pipeline.families import registry
 from pipeline.kinematics.clearance import lateral_height
 from pipeline.kinematics.engagement import EngagementResult, unrolled
@@ -98,7 +99,7 @@ def plot_trajectory(res: EngagementResult, path: Path) -> Path:
     ax.legend(loc="lower right", fontsize=8)
     cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), cax=cax, ticks=[-60, -30, 0, 30, 60])
     cb.set_label("FS tooth outline at phi [deg]", fontsize=9)
-    fig.savefig(path, dpi=DPI)
+    artifacts.write_figure(path, fig, dpi=DPI)
     return Path(path)
 
 
@@ -133,7 +134,7 @@ def plot_clearance(res: EngagementResult, path: Path) -> Path:
     )
     ax.legend(fontsize=8, ncol=2)
     ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=DPI)
+    artifacts.write_figure(path, fig, dpi=DPI)
     return Path(path)
 
 
@@ -160,7 +161,7 @@ def plot_backlash(res: EngagementResult, path: Path) -> Path:
     )
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=DPI)
+    artifacts.write_figure(path, fig, dpi=DPI)
     return Path(path)
 
 
@@ -187,5 +188,5 @@ def plot_engagement_comparison(results: dict[str, EngagementResult], path: Path)
         ax.legend(fontsize=8)
     fig.suptitle("Engagement: drive-flank clearance and backlash along the tooth path")
     fig.tight_layout()
-    fig.savefig(path, dpi=150)
+    artifacts.write_figure(path, fig, dpi=150)
     return Path(path)

@@ -37,6 +37,7 @@ import meshio
 import numpy as np
 from scipy.spatial import cKDTree
 
+from pipeline import artifacts
 from pipeline.errors import SurfaceError
 from pipeline.geometry.polyline import check_closed, project_onto_polyline
 from pipeline.geometry.segment import SegmentGeometry
@@ -105,7 +106,7 @@ def write_surface(path: str | Path, mesh: meshio.Mesh) -> None:
     out = meshio.Mesh(np.asarray(mesh.points, float), [("triangle", tri)])
     p = Path(path)
     fmt = {".stl": "stl", ".obj": "obj", ".ply": "ply"}[p.suffix.lower()]
-    meshio.write(p, out, file_format=fmt, **({"binary": True} if fmt in ("stl", "ply") else {}))
+    artifacts.write_mesh(p, out, file_format=fmt, **({"binary": True} if fmt in ("stl", "ply") else {}))
 
 
 def tetrahedralize(

@@ -9,13 +9,13 @@ whether every image decoded, for the browser test) and is written atomically to
 from __future__ import annotations
 
 import logging
-import os
 import time
 from datetime import UTC, datetime
 from pathlib import Path
 
 import jinja2
 
+from pipeline import artifacts
 from pipeline.errors import OutputError
 from pipeline.fe.load_cases import COMBINED, WAVE_GENERATOR
 from pipeline.report import (
@@ -384,10 +384,8 @@ def build_report(folder: str | Path) -> Path:
     html = _environment().get_template("report.html.j2").render(**ctx)
     total = time.perf_counter() - t0
     out = run.folder / "report.html"
-    tmp = run.folder / ".report.html.tmp"
     try:
-        tmp.write_text(html, encoding="utf-8")
-        os.replace(tmp, out)
+        artifacts.write_text_atomic(out, html)
     except OSError as exc:
         raise OutputError(f"cannot write {out}: {exc}") from None
     logger.info("report %s written in %.1f s (pictures %.1f s)", out, total, t_pictures)

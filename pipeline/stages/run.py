@@ -21,6 +21,7 @@ from pipeline import artifacts
 from pipeline.config import CaseConfig, RunConfig
 from pipeline.errors import PipelineError
 from pipeline.stages.case import run_case
+from pipeline.stages.outputs import write_case
 from pipeline.stages.summary import case_metrics, summary_row
 
 logger = logging.getLogger(__name__)
@@ -31,7 +32,7 @@ def process_case(case: CaseConfig, cfg: RunConfig, folder: Path, progress, *, wi
     t0 = time.perf_counter()
     result = run_case(case, cfg, with_ring=with_ring, progress=progress)
     out = cfg.output
-    files = artifacts.write_case(
+    files = write_case(
         folder, result, pictures_3d=cfg.fe3d.pictures, fields=out.fields, compression=out.compression
     )
     times = {**result.stage_times_s, **files}
@@ -211,7 +212,7 @@ def _worker(index: int, cfg: RunConfig, folder: str, with_ring: bool, progress) 
     case = cfg.cases[index]
     root = logging.getLogger()
     if not any(isinstance(h, logging.FileHandler) for h in root.handlers):
-        handler = logging.FileHandler(Path(folder) / artifacts.RUN_LOG, mode="a", encoding="utf-8")
+        handler = artifacts.log_handler(Path(folder) / artifacts.RUN_LOG, mode="a")
         handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
         root.addHandler(handler)
         root.setLevel(logging.INFO)

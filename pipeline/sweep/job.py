@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import logging
 import os
-import shutil
 import time
 from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 
+from pipeline import artifacts
 from pipeline.artifacts import create_run_folder, write_json_atomic
 from pipeline.sweep.cache import ResultCache, cache_root
 from pipeline.sweep.spec import build_points, parse_spec, read_sweep_config
@@ -57,12 +57,12 @@ def run_sweep(
     cache = ResultCache(cache_root(cache_dir))
     cache.root.mkdir(parents=True, exist_ok=True)
     cache.clean_tmp()
-    shutil.copyfile(config, out / "config.toml")
+    artifacts.copy_file(config, out / artifacts.CONFIG_COPY)
     points_doc = [
         {"id": p.id, "values": p.values, "config": p.config.model_dump(mode="json")} for p in points
     ]
     write_json_atomic(out / "points.json", {"points": points_doc})
-    handler = logging.FileHandler(out / "run.log", encoding="utf-8")
+    handler = artifacts.log_handler(out / artifacts.RUN_LOG)
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
     root = logging.getLogger()
     root.addHandler(handler)

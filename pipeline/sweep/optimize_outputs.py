@@ -17,6 +17,8 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
+from pipeline import artifacts
+
 
 def _feasible(t) -> bool:
     return all(c <= 0 for c in t.user_attrs.get("constraints", []))
@@ -128,7 +130,7 @@ def _plot(study, spec, out: Path, best: list) -> Path | None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    artifacts.write_figure(path, fig, dpi=110)
     plt.close(fig)
     return path
 
@@ -144,7 +146,7 @@ def write_best_config(path: Path, base: dict, params: dict, config: Path) -> Non
     doc["description"] = f"best design of {config.name}: " + ", ".join(
         f"{k} = {v!r}" for k, v in params.items()
     )
-    path.write_text(tomli_w.dumps(doc), encoding="utf-8")
+    artifacts.write_text(path, tomli_w.dumps(doc))
 
 
 def write_study_outputs(
@@ -196,5 +198,5 @@ def write_study_outputs(
         emit(f"best design trial {t.number}: {t.params} -> {t.values}; full run in {run_dir}")
         rc = rerun(cfg_path, run_dir, with_ring=spec.rerun_ring)
         summary["reruns"].append({"trial": t.number, "folder": str(run_dir), "exit_status": rc})
-    (out / "optimize.json").write_text(json.dumps(summary, indent=2, default=str) + "\n", encoding="utf-8")
+    artifacts.write_text(out / "optimize.json", json.dumps(summary, indent=2, default=str) + "\n")
     return summary

@@ -6,10 +6,11 @@ error, whether it came from the cache, the cache key, then the case's summary ro
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from pathlib import Path
+
+from pipeline import artifacts
 
 #: Responses plotted against each parameter when present: (column, axis label).
 RESPONSES = (
@@ -45,16 +46,12 @@ def result_view(row: dict) -> dict:
 def write_table(rows: list[dict], folder: Path, stem: str = "table") -> tuple[Path, Path]:
     """``<stem>.csv`` and ``<stem>.parquet``: one row per (point, case), all columns."""
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
     keys = list(dict.fromkeys(k for r in rows for k in r))
     csv_path, pq_path = folder / f"{stem}.csv", folder / f"{stem}.parquet"
-    with csv_path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
+    artifacts.write_dict_csv(csv_path, rows, fieldnames=keys)
     cols = {k: _column([r.get(k) for r in rows]) for k in keys}
-    pq.write_table(pa.table(cols), pq_path)
+    artifacts.write_parquet(pq_path, pa.table(cols))
     return csv_path, pq_path
 
 
@@ -129,7 +126,7 @@ def plot_responses(rows: list[dict], params: list[str], folder: Path) -> list[Pa
         axes.flat[0].legend(fontsize=8)
         fig.tight_layout()
         path = folder / f"response_{_safe(p)}.png"
-        fig.savefig(path, dpi=110)
+        artifacts.write_figure(path, fig, dpi=110)
         plt.close(fig)
         out.append(path)
     return out
@@ -173,7 +170,7 @@ def plot_scatter_matrix(rows: list[dict], params: list[str], folder: Path) -> Pa
     if sc is not None:
         fig.colorbar(sc, ax=axes, label=label, shrink=0.8)
     path = folder / "scatter_matrix.png"
-    fig.savefig(path, dpi=100)
+    artifacts.write_figure(path, fig, dpi=100)
     plt.close(fig)
     return path
 
@@ -231,7 +228,7 @@ def plot_parallel_coordinates(rows: list[dict], params: list[str], folder: Path)
     ax.set_frame_on(False)
     fig.colorbar(sm, ax=ax, label=resp[0][1], shrink=0.85)
     path = folder / "parallel_coordinates.png"
-    fig.savefig(path, dpi=100)
+    artifacts.write_figure(path, fig, dpi=100)
     return path
 
 

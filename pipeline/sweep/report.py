@@ -6,6 +6,7 @@ import base64
 import math
 from pathlib import Path
 
+from pipeline import artifacts
 from pipeline.sweep.outputs import RESPONSES, is_timing_column
 
 STAGE_TEXT = {
@@ -98,5 +99,5 @@ def build_sweep_report(
         timing_note=any(is_timing_column(k) for k in rows[0]) if rows else False,
     )
     out = folder / "sweep.html"
-    out.write_text(html, encoding="utf-8")
+    artifacts.write_text(out, html)
     return out

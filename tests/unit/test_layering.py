@@ -18,6 +18,10 @@ ROOT = Path(__file__).resolve().parents[2] / "pipeline"
 #: package -> the packages it may import (besides itself); a lower layer never names a higher one
 ALLOWED = {
     "errors": set(),
+    # the results folder's one writer (pipeline/artifacts.py): at the bottom so every layer's
+    # writers hand it their content; the summary-table formatter is plain text rules
+    "summary_table": set(),
+    "artifacts": {"errors", "summary_table"},
     "timing": set(),
     "layout": set(),  # fixed figure layouts in inches: no pipeline imports
     "loading": {"errors"},
@@ -28,10 +32,10 @@ ALLOWED = {
     "fatigue": {"errors"},
     "config": {"errors", "config_fe3d", "config_contact", "config_output", "families", "fatigue"},
     "geometry": {"errors"},
-    "mesh": {"errors", "geometry"},
-    "fe": {"errors", "geometry", "mesh", "config", "loading"},
-    "fe3d": {"errors", "geometry", "mesh", "fe", "config_fe3d"},
-    "kinematics": {"errors", "geometry", "families", "layout"},
+    "mesh": {"errors", "geometry", "artifacts"},
+    "fe": {"errors", "geometry", "mesh", "config", "loading", "artifacts"},
+    "fe3d": {"errors", "geometry", "mesh", "fe", "config_fe3d", "artifacts"},
+    "kinematics": {"errors", "geometry", "families", "layout", "artifacts"},
     # beside fe: contact problems on the 2D models (nothing below imports it)
     "contact": {"errors", "geometry", "mesh", "fe", "kinematics", "config", "config_contact"},
 }
