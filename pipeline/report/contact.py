@@ -2,9 +2,9 @@
 kinematic load-sharing model.
 
 Reads each case's ``contact/contact.json`` and ``contact/contact_teeth.csv`` (written by
-:func:`pipeline.artifacts.write_contact`) through :func:`read_contact`, a typed record
-that fails with a one-line :class:`~pipeline.report.records.RecordError` on a missing
-field.  One data function, :func:`contact_context`, feeds the template block
+:func:`pipeline.stages.outputs.write_contact`) through
+:func:`pipeline.report.records.contact_record`, a typed record that fails with a one-line
+:class:`~pipeline.report.records.RecordError` on a missing field.  One data function, :func:`contact_context`, feeds the template block
 ``contact.html.j2``.  Figures are drawn on :class:`matplotlib.figure.Figure` objects
 (no pyplot, no backend chosen here) with a fixed layout.
 """
@@ -12,21 +12,14 @@ field.  One data function, :func:`contact_context`, feeds the template block
 from __future__ import annotations
 
 import base64
-import csv
 import io
-import json
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from pipeline.report.fmt import Table, num
-from pipeline.report.records import RecordError
+from pipeline.report.records import ContactRecord, contact_record
 
 DPI = 110
-CONTACT_DIR = "contact"  # as pipeline.artifacts.CONTACT_DIR (the report reads files, not the writer)
-TEETH_CSV = "contact_teeth.csv"
-SUMMARY_JSON = "contact.json"
 
 #: The kinematic load-sharing model as the report describes it.
 KINEMATIC_TEXT = (
@@ -37,72 +30,11 @@ KINEMATIC_TEXT = (
 )
 
 
-@dataclass(frozen=True)
-class ContactRecord:
-    """One case's contact results as the report reads them.
-
-    ``summary``: ``contact.json`` (:func:`pipeline.stages.contact.contact_summary`);
-    ``teeth``: torque [N m] -> dict of per-tooth arrays (``phi_deg``, ``force_n``,
-    ``drive_n``, ``coast_n``, ``tip_n``, ``root_stress_mpa``), teeth sorted by angle.
-    """
-
-    case: str
-    summary: dict
-    teeth: dict
-
-    @property
-    def ok(self) -> bool:
-        return self.summary["status"] == "ok"
-
-    @property
-    def rated(self) -> dict | None:
-        return self.summary.get("rated") if self.ok else None
-
-
-def _need(d: dict, keys: tuple[str, ...], where: Path, path: str = "") -> None:
-    for k in keys:
-        if not isinstance(d, dict) or k not in d:
-            raise RecordError(f"{where}: field {path}{k} missing (written by pipeline.stages.contact)")
-
-
-def read_contact(case_folder: Path, name: str) -> ContactRecord | None:
-    """The contact record of one case folder; None when the case has no ``contact/``."""
-    folder = Path(case_folder) / CONTACT_DIR
-    path = folder / SUMMARY_JSON
-    if not path.is_file():
-        return None
-    summary = json.loads(path.read_text(encoding="utf-8"))
-    _need(summary, ("status", "rated_torque_nm", "kinematic"), path)
-    teeth: dict = {}
-    if summary["status"] == "ok":
-        _need(summary, ("steps", "rated", "windup", "physics", "dofs"), path)
-        for s in summary["steps"]:
-            _need(
-                s,
-                ("torque_nm", "teeth_drive", "teeth_coast", "peak_tooth_force_n", "max_root_stress_mpa"),
-                path,
-                "steps[].",
-            )
-        _need(summary["windup"], ("torque_nm", "rotation_rad", "rotation_mesh_rim_rad"), path, "windup.")
-        csv_path = folder / TEETH_CSV
-        if not csv_path.is_file():
-            raise RecordError(f"{csv_path}: missing (written by pipeline.artifacts.write_contact)")
-        with csv_path.open(encoding="utf-8") as fh:
-            rows = list(csv.DictReader(fh))
-        cols = ("phi_deg", "force_n", "drive_n", "coast_n", "tip_n", "root_stress_mpa")
-        for t in sorted({float(r["torque_nm"]) for r in rows}):
-            sel = [r for r in rows if float(r["torque_nm"]) == t]
-            arr = {c: np.array([float(r[c]) if r[c] != "" else np.nan for r in sel]) for c in cols}
-            order = np.argsort(arr["phi_deg"])
-            teeth[t] = {c: v[order] for c, v in arr.items()}
-    return ContactRecord(name, summary, teeth)
-
-
 def records(run) -> dict[str, ContactRecord]:
     """Contact records of the run's cases that ran (ok cases with a ``contact/`` folder)."""
     out = {}
     for c in run.ok_cases:
-        r = read_contact(c.folder, c.name)
+        r = contact_record(c.folder, c.name)
         if r is not None:
             out[c.name] = r
     return out
@@ -123,7 +55,7 @@ def _png(fig) -> str:
 
 def _rated_teeth(rec: ContactRecord) -> dict | None:
     rated = rec.rated
-    return None if rated is None else rec.teeth.get(float(rated["torque_nm"]))
+    return None if rated is None else rec.teeth.get(float(rated.torque_nm))
 
 
 def fig_load_distribution(recs: dict[str, ContactRecord], colors: dict[str, str]) -> str | None:
@@ -139,8 +71,8 @@ def fig_load_distribution(recs: dict[str, ContactRecord], colors: dict[str, str]
     for n, r in have.items():
         t = _rated_teeth(r)
         ax.plot(t["phi_deg"], t["force_n"], "-", color=colors[n], lw=1.4, label=f"{n} (contact)")
-        k = r.summary["kinematic"]
-        phi, f = np.asarray(k["phi_deg"]), np.asarray(k["tooth_force_n"])
+        k = r.summary.kinematic
+        phi, f = np.asarray(k.phi_deg), np.asarray(k.tooth_force_n)
         o = np.argsort(phi)
         ax.plot(phi[o], f[o], ":", color=colors[n], lw=1.2, label=f"{n} (kinematic)")
     ax.set_xlim(-180, 180)
@@ -193,10 +125,10 @@ def fig_teeth_in_contact(recs: dict[str, ContactRecord], colors: dict[str, str])
     fig = Figure(figsize=(6.5, 4.0), layout="constrained")
     ax = fig.add_subplot()
     for n, r in have.items():
-        st = sorted(r.summary["steps"], key=lambda s: s["torque_nm"])
-        T = [s["torque_nm"] for s in st]
-        ax.plot(T, [s["teeth_drive"] for s in st], "o-", color=colors[n], label=f"{n} drive")
-        ax.plot(T, [s["teeth_coast"] for s in st], "s--", color=colors[n], mfc="none", label=f"{n} coast")
+        st = sorted(r.solved.steps, key=lambda s: s.torque_nm)
+        T = [s.torque_nm for s in st]
+        ax.plot(T, [s.teeth_drive for s in st], "o-", color=colors[n], label=f"{n} drive")
+        ax.plot(T, [s.teeth_coast for s in st], "s--", color=colors[n], mfc="none", label=f"{n} coast")
     ax.set_xlabel("output torque [N m]")
     ax.set_ylabel("flexspline teeth in contact")
     ax.grid(True, alpha=0.3)
@@ -214,11 +146,11 @@ def fig_windup(recs: dict[str, ContactRecord], colors: dict[str, str]) -> str | 
     fig = Figure(figsize=(6.5, 4.0), layout="constrained")
     ax = fig.add_subplot()
     for n, r in have.items():
-        w = r.summary["windup"]
-        T = np.asarray(w["torque_nm"])
-        ax.plot(1e3 * np.asarray(w["rotation_rad"]), T, "o-", color=colors[n], label=f"{n} incl. cup")
+        w = r.solved.windup
+        T = np.asarray(w.torque_nm)
+        ax.plot(1e3 * np.asarray(w.rotation_rad), T, "o-", color=colors[n], label=f"{n} incl. cup")
         ax.plot(
-            1e3 * np.asarray(w["rotation_mesh_rim_rad"]),
+            1e3 * np.asarray(w.rotation_mesh_rim_rad),
             T,
             "s--",
             color=colors[n],
@@ -266,7 +198,7 @@ def comparison_table(run, recs: dict[str, ContactRecord]) -> Table:
         r = recs.get(c.name)
         if r is None:
             continue
-        k = r.summary["kinematic"]
+        k = r.summary.kinematic
         fat, fat_c = c.record.fatigue, c.record.fatigue_contact
         n_kin = (
             num(fat.factors.fatigue_safety, ".2f")
@@ -274,18 +206,18 @@ def comparison_table(run, recs: dict[str, ContactRecord]) -> Table:
             else (fat.status if fat else "not run")
         )
         if not r.ok:
-            mark = t.note(f"{c.name}: contact failed: {r.summary.get('error')}")
+            mark = t.note(f"{c.name}: contact failed: {r.summary.error}")
             t.rows.append(
                 [
                     c.name,
-                    str(k["teeth_loaded"]),
+                    str(k.teeth_loaded),
                     {"text": f"failed {mark}", "cls": "fail"},
-                    num(k["max_tooth_force_n"], ".0f"),
+                    num(k.max_tooth_force_n, ".0f"),
                     "",
-                    num(k["max_root_stress_mpa"], ".0f"),
+                    num(k.max_root_stress_mpa, ".0f"),
                     "",
                     "",
-                    num(k["mesh_torsional_stiffness_n_m_per_rad"], ".3g"),
+                    num(k.mesh_torsional_stiffness_n_m_per_rad, ".3g"),
                     "",
                     "",
                     n_kin,
@@ -295,14 +227,14 @@ def comparison_table(run, recs: dict[str, ContactRecord]) -> Table:
             continue
         rd = r.rated
         if rd is None:
-            mark = t.note(f"{c.name}: {r.summary.get('rated_missing_reason')}")
-            t.rows.append([c.name, str(k["teeth_loaded"]), f"– {mark}", *[""] * 10])
+            mark = t.note(f"{c.name}: {r.solved.rated_missing_reason}")
+            t.rows.append([c.name, str(k.teeth_loaded), f"– {mark}", *[""] * 10])
             continue
-        err = rd.get("max_root_stress_error_mpa")
-        stress = num(rd["max_root_stress_mpa"], ".0f") + (f" ± {num(err, '.2g')}" if err is not None else "")
+        err = rd.max_root_stress_error_mpa
+        stress = num(rd.max_root_stress_mpa, ".0f") + (f" ± {num(err, '.2g')}" if err is not None else "")
         if err is None:
             stress += " " + t.note(
-                f"{c.name}: no error estimate ({rd.get('max_root_stress_error_basis')}): not ranked"
+                f"{c.name}: no error estimate ({rd.max_root_stress_error_basis}): not ranked"
             )
         nfc = "–"
         if fat_c is not None:
@@ -312,17 +244,17 @@ def comparison_table(run, recs: dict[str, ContactRecord]) -> Table:
         t.rows.append(
             [
                 c.name,
-                str(k["teeth_loaded"]),
-                f"{rd['teeth_drive']} / {rd['teeth_coast']}",
-                num(k["max_tooth_force_n"], ".0f"),
-                num(rd["peak_tooth_force_n"], ".0f"),
-                num(k["max_root_stress_mpa"], ".0f"),
+                str(k.teeth_loaded),
+                f"{rd.teeth_drive} / {rd.teeth_coast}",
+                num(k.max_tooth_force_n, ".0f"),
+                num(rd.peak_tooth_force_n, ".0f"),
+                num(k.max_root_stress_mpa, ".0f"),
                 stress,
-                f"{rd['max_root_stress_tooth']} ({num(rd['max_root_stress_phi_deg'], '.1f')})",
-                num(k["mesh_torsional_stiffness_n_m_per_rad"], ".3g"),
-                num(rd.get("windup_mesh_rim_slope_n_m_per_rad"), ".3g"),
-                num(rd.get("windup_slope_n_m_per_rad"), ".3g"),
-                num(rd["windup_mesh_rim_secant_n_m_per_rad"], ".3g"),
+                f"{rd.max_root_stress_tooth} ({num(rd.max_root_stress_phi_deg, '.1f')})",
+                num(k.mesh_torsional_stiffness_n_m_per_rad, ".3g"),
+                num(rd.windup_mesh_rim_slope_n_m_per_rad, ".3g"),
+                num(rd.windup_slope_n_m_per_rad, ".3g"),
+                num(rd.windup_mesh_rim_secant_n_m_per_rad, ".3g"),
                 n_kin,
                 nfc,
             ]
@@ -363,22 +295,22 @@ def steps_table(recs: dict[str, ContactRecord]) -> Table:
     for n, r in recs.items():
         if not r.ok:
             continue
-        for s in r.summary["steps"]:
+        for s in r.solved.steps:
             t.rows.append(
                 [
                     n,
-                    num(s["torque_nm"], "g"),
-                    num(1e3 * s["rotation_rad"], ".4f"),
-                    f"{s['teeth_drive']} ({num(100 * s['fraction_drive'], '.0f')} %)",
-                    f"{s['teeth_coast']} ({num(100 * s['fraction_coast'], '.0f')} %)",
-                    num(s["peak_tooth_force_n"], ".0f"),
-                    num(s["peak_pressure_mpa"], ".0f"),
-                    num(s["max_root_stress_mpa"], ".0f"),
-                    num(s["bore"]["max_pressure_mpa"], ".0f"),
-                    num(s["bore"]["fraction_in_contact"], ".2f"),
-                    num(s["moments"]["residual_rel"], ".1e"),
-                    " ".join(str(i) for i in s["iterations"]),
-                    str(s["factorizations"]),
+                    num(s.torque_nm, "g"),
+                    num(1e3 * s.rotation_rad, ".4f"),
+                    f"{s.teeth_drive} ({num(100 * s.fraction_drive, '.0f')} %)",
+                    f"{s.teeth_coast} ({num(100 * s.fraction_coast, '.0f')} %)",
+                    num(s.peak_tooth_force_n, ".0f"),
+                    num(s.peak_pressure_mpa, ".0f"),
+                    num(s.max_root_stress_mpa, ".0f"),
+                    num(s.bore.max_pressure_mpa, ".0f"),
+                    num(s.bore.fraction_in_contact, ".2f"),
+                    num(s.moments.residual_rel, ".1e"),
+                    " ".join(str(i) for i in s.iterations),
+                    str(s.factorizations),
                 ]
             )
     return t
@@ -401,16 +333,16 @@ def windup_table(recs: dict[str, ContactRecord]) -> Table:
     for n, r in recs.items():
         if not r.ok:
             continue
-        w = r.summary["windup"]
-        T = w["torque_nm"]
-        for i, (a, b) in enumerate(zip(w["slope_n_m_per_rad"], w["slope_mesh_rim_n_m_per_rad"], strict=True)):
+        w = r.solved.windup
+        T = w.torque_nm
+        for i, (a, b) in enumerate(zip(w.slope_n_m_per_rad, w.slope_mesh_rim_n_m_per_rad, strict=True)):
             t.rows.append(
                 [
                     n,
                     f"{T[i]:g} to {T[i + 1]:g}",
                     num(a, ".4g"),
                     num(b, ".4g"),
-                    num(r.summary["cup_stiffness_nm_per_rad"], ".4g"),
+                    num(r.solved.cup_stiffness_nm_per_rad, ".4g"),
                 ]
             )
     return t
@@ -439,29 +371,29 @@ def contact_context(run) -> dict:
     physics: dict[str, list[str]] = {}
     for n, r in recs.items():
         if r.ok:
-            physics.setdefault(r.summary["physics"], []).append(n)
-    failed = [(n, r.summary.get("error", "")) for n, r in recs.items() if not r.ok]
+            physics.setdefault(r.solved.physics, []).append(n)
+    failed = [(n, r.summary.error or "") for n, r in recs.items() if not r.ok]
     dropped = [
         (
             n,
-            ", ".join(f"{t:g}" for t in r.summary["dropped_torques"]["torques_nm"]),
-            r.summary["dropped_torques"]["reason"],
+            ", ".join(f"{t:g}" for t in r.solved.dropped_torques.torques_nm),
+            r.solved.dropped_torques.reason,
         )
         for n, r in recs.items()
-        if r.ok and r.summary.get("dropped_torques")
+        if r.ok and r.solved.dropped_torques
     ]
     first = next(iter(recs.values())).summary
     return {
         "contact_on": True,
         "contact_off_reason": "",
         "contact_torques": ", ".join(f"{t:g}" for t in cfg.get("torques_nm", [])),
-        "contact_rated": num(first["rated_torque_nm"], "g"),
+        "contact_rated": num(first.rated_torque_nm, "g"),
         "contact_failed": failed,
         "contact_dropped": dropped,
         "contact_physics": [{"cases": ", ".join(v), "text": k} for k, v in physics.items()],
-        "contact_stage_note": first.get("stage_note", ""),
+        "contact_stage_note": first.stage_note,
         "contact_kinematic_text": KINEMATIC_TEXT,
-        "contact_leaves_out": first.get("windup_leaves_out", ""),
+        "contact_leaves_out": first.windup_leaves_out,
         "t_contact": comparison_table(run, recs),
         "t_contact_steps": steps_table(recs),
         "t_contact_windup": windup_table(recs),
@@ -481,19 +413,19 @@ def summary_lines(run) -> list[str]:
     parts = []
     for n, r in recs.items():
         if not r.ok:
-            parts.append(f"{n} failed ({r.summary.get('error')})")
+            parts.append(f"{n} failed ({r.summary.error})")
             continue
-        rd, k = r.rated, r.summary["kinematic"]
+        rd, k = r.rated, r.summary.kinematic
         if rd is None:
             parts.append(f"{n}: rated torque not solved")
             continue
         parts.append(
-            f"{n} {rd['teeth_drive']} teeth (drive), root stress {num(rd['max_root_stress_mpa'], '.0f')} MPa "
-            f"(kinematic {num(k['max_root_stress_mpa'], '.0f')}), wind-up {num(rd.get('windup_mesh_rim_slope_n_m_per_rad'), '.3g')} N m/rad"
+            f"{n} {rd.teeth_drive} teeth (drive), root stress {num(rd.max_root_stress_mpa, '.0f')} MPa "
+            f"(kinematic {num(k.max_root_stress_mpa, '.0f')}), wind-up {num(rd.windup_mesh_rim_slope_n_m_per_rad, '.3g')} N m/rad"
         )
     first = next(iter(recs.values())).summary
     return [
-        f"Load sharing from contact at the rated torque {num(first['rated_torque_nm'], 'g')} N m: "
+        f"Load sharing from contact at the rated torque {num(first.rated_torque_nm, 'g')} N m: "
         + "; ".join(parts)
         + "."
     ]

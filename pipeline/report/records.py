@@ -481,3 +481,189 @@ def case_record(metrics: dict, where: Path) -> CaseRecord:
         if fc
         else None,
     )
+
+
+# ---- the contact stage (contact/contact.json and contact_teeth.csv, pipeline.stages.contact) ----
+
+_CONTACT = "pipeline.stages.contact.contact_summary"
+
+
+@dataclass(frozen=True)
+class KinematicShare:
+    """The kinematic load-sharing model at the rated torque, whole ring: tooth angle [deg] and
+    force [N] per tooth, teeth loaded, largest force [N], root stress [MPa], mesh stiffness."""
+
+    phi_deg: tuple[float, ...]
+    tooth_force_n: tuple[float, ...]
+    teeth_loaded: int
+    max_tooth_force_n: float
+    max_root_stress_mpa: float | None
+    mesh_torsional_stiffness_n_m_per_rad: float | None
+
+
+@dataclass(frozen=True)
+class BoreContact:
+    """The cam bore at one torque: largest pressure [MPa], fraction of the bore in contact."""
+
+    max_pressure_mpa: float
+    fraction_in_contact: float
+
+
+@dataclass(frozen=True)
+class Moments:
+    """Moment balance of the flexspline: |sum| over the sum of sizes [-]."""
+
+    residual_rel: float
+
+
+@dataclass(frozen=True)
+class ContactStep:
+    """The contact solution at one torque [N m]: rotation [rad], teeth in contact per flank and
+    as fractions of Z_f, peak tooth force [N] and pressure [MPa], largest root stress [MPa],
+    bore, balance and solver effort."""
+
+    torque_nm: float
+    rotation_rad: float
+    teeth_drive: int
+    teeth_coast: int
+    fraction_drive: float
+    fraction_coast: float
+    peak_tooth_force_n: float
+    peak_pressure_mpa: float
+    max_root_stress_mpa: float | None
+    bore: BoreContact
+    moments: Moments
+    iterations: tuple[int, ...]
+    factorizations: int
+
+
+@dataclass(frozen=True)
+class RatedContact:
+    """The step at the rated torque with its error and wind-up stiffness [N m/rad] (None:
+    not computed, e.g. fewer than two torques up to the rated one)."""
+
+    torque_nm: float
+    teeth_drive: int
+    teeth_coast: int
+    peak_tooth_force_n: float
+    max_root_stress_mpa: float | None
+    max_root_stress_tooth: int | None
+    max_root_stress_phi_deg: float
+    max_root_stress_error_mpa: float | None
+    max_root_stress_error_basis: str | None
+    windup_mesh_rim_secant_n_m_per_rad: float | None
+    windup_slope_n_m_per_rad: float | None
+    windup_mesh_rim_slope_n_m_per_rad: float | None
+
+
+@dataclass(frozen=True)
+class Windup:
+    """Torque [N m] against output rotation [rad], with and without the cup stand-in's twist,
+    and the secant slopes between consecutive torques [N m/rad]."""
+
+    torque_nm: tuple[float, ...]
+    rotation_rad: tuple[float, ...]
+    rotation_mesh_rim_rad: tuple[float, ...]
+    slope_n_m_per_rad: tuple[float | None, ...]
+    slope_mesh_rim_n_m_per_rad: tuple[float | None, ...]
+
+
+@dataclass(frozen=True)
+class DroppedTorques:
+    """Torques left out after they did not converge [N m], and why."""
+
+    torques_nm: tuple[float, ...]
+    reason: str
+
+
+@dataclass(frozen=True)
+class ContactSolved:
+    """What a contact solve that ran (status ok) adds: model statement, DOFs, the cup spring
+    [N m/rad], every torque's step, the rated step (None: the rated torque was not solved,
+    ``rated_missing_reason`` says why), the wind-up curve and any dropped torques."""
+
+    physics: str
+    dofs: int
+    cup_stiffness_nm_per_rad: float
+    steps: tuple[ContactStep, ...]
+    rated: RatedContact | None
+    windup: Windup
+    rated_missing_reason: str | None = None
+    dropped_torques: DroppedTorques | None = None
+
+
+@dataclass(frozen=True)
+class ContactSummary:
+    """``contact.json``: always the status, rated torque [N m], the kinematic model beside it
+    and the section's notes; ``error`` for a failed solve, ``solved`` for one that ran."""
+
+    status: str
+    rated_torque_nm: float
+    kinematic: KinematicShare
+    stage_note: str = ""
+    windup_leaves_out: str = ""
+    error: str | None = None
+    solved: ContactSolved | None = None
+
+
+@dataclass(frozen=True)
+class ContactRecord:
+    """One case's contact results as the report reads them: ``summary`` (``contact.json``) and
+    ``teeth``: torque [N m] -> dict of per-tooth arrays (``phi_deg``, ``force_n``, ``drive_n``,
+    ``coast_n``, ``tip_n``, ``root_stress_mpa``; NaN where empty), teeth sorted by angle."""
+
+    case: str
+    summary: ContactSummary
+    teeth: dict
+
+    @property
+    def ok(self) -> bool:
+        return self.summary.status == "ok"
+
+    @property
+    def solved(self) -> ContactSolved | None:
+        return self.summary.solved
+
+    @property
+    def rated(self) -> RatedContact | None:
+        return self.solved.rated if self.ok else None
+
+
+def contact_record(case_folder: Path, name: str) -> ContactRecord | None:
+    """The contact record of one case folder; None when the case has no ``contact/``."""
+    import csv
+    import json
+
+    import numpy as np
+
+    from pipeline.artifacts import CONTACT_DIR, CONTACT_JSON, CONTACT_TEETH_CSV
+
+    folder = Path(case_folder) / CONTACT_DIR
+    path = folder / CONTACT_JSON
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise RecordError(f"{path} cannot be read: {exc}") from None
+    summary = _typed(ContactSummary, {**data, "solved": None}, "", path, _CONTACT)
+    teeth: dict = {}
+    if summary.status == "ok":
+        solved = _typed(ContactSolved, data, "", path, _CONTACT)
+        summary = ContactSummary(**{**summary.__dict__, "solved": solved})
+        csv_path = folder / CONTACT_TEETH_CSV
+        if not csv_path.is_file():
+            raise RecordError(f"{csv_path}: missing (written by pipeline.stages.outputs.write_contact)")
+        with csv_path.open(encoding="utf-8") as fh:
+            rows = list(csv.DictReader(fh))
+        cols = ("phi_deg", "force_n", "drive_n", "coast_n", "tip_n", "root_stress_mpa")
+        need = {"torque_nm", *cols}
+        if rows and not need <= set(rows[0]):
+            missing = sorted(need - set(rows[0]))
+            raise RecordError(f"{csv_path}: column {missing[0]} missing (written by pipeline.stages.outputs)")
+        for t in sorted({float(r["torque_nm"]) for r in rows}):
+            sel = [r for r in rows if float(r["torque_nm"]) == t]
+            arr = {c: np.array([float(r[c]) if r[c] != "" else np.nan for r in sel]) for c in cols}
+            order = np.argsort(arr["phi_deg"])
+            teeth[t] = {c: v[order] for c, v in arr.items()}
+    return ContactRecord(name, summary, teeth)

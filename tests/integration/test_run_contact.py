@@ -146,3 +146,56 @@ def test_report_contact_section_shows_the_contact_json_numbers(run_dir):
         assert num(s["max_root_stress_mpa"], ".0f") in steps
     for fid in ("fig-contact-load", "fig-contact-per-torque", "fig-contact-teeth", "fig-contact-windup"):
         assert f'id="{fid}"' in html, fid
+
+
+def test_typed_contact_record_reads_back_the_summary_row(run_dir):
+    """The report's contact section reads contact.json through the typed record: the summary
+    row's contact numbers are found again there, exactly (one float, written twice)."""
+    from pipeline.report.data import read_run
+    from pipeline.report.records import contact_record
+
+    run = read_run(run_dir)
+    (case,) = run.ok_cases
+    rec, row = contact_record(case.folder, case.name), case.row
+    assert rec.ok and rec.solved is not None
+    rd, k = rec.rated, rec.summary.kinematic
+    assert rd.teeth_drive == row["contact_teeth_drive"] and rd.teeth_coast == row["contact_teeth_coast"]
+    assert rd.peak_tooth_force_n == row["contact_peak_tooth_force_n"]
+    assert rd.max_root_stress_mpa == row["contact_max_root_stress_mpa"]
+    assert rd.windup_mesh_rim_secant_n_m_per_rad == row["contact_windup_mesh_rim_secant_n_m_per_rad"]
+    assert (
+        k.teeth_loaded == row["kinematic_teeth_loaded"]
+        and k.max_tooth_force_n == row["kinematic_max_tooth_force_n"]
+    )
+    assert [s.torque_nm for s in rec.solved.steps] == [0.0, 10.0, 20.0, 40.0]
+    assert sorted(rec.teeth) == [0.0, 10.0, 20.0, 40.0] and all(
+        len(v["force_n"]) == 40 for v in rec.teeth.values()
+    )
+    # the fatigue verdict on the contact cycle, through the case record
+    fc = case.record.fatigue_contact
+    assert fc is not None and fc.factors.fatigue_safety == row["contact_fatigue_safety"]
+
+
+@pytest.mark.parametrize(
+    ("field", "where"),
+    [("teeth_drive", "steps.1.teeth_drive"), ("residual_rel", "steps.2.moments.residual_rel")],
+)
+def test_a_renamed_contact_field_is_a_one_line_error(run_dir, tmp_path, field, where):
+    """A field renamed in contact.json fails the report's reader with one line naming it."""
+    import shutil
+
+    from pipeline.report.records import RecordError, contact_record
+
+    case = tmp_path / "ctc"
+    shutil.copytree(run_dir / "ctc" / "contact", case / "contact")
+    path = case / "contact" / "contact.json"
+    data = _json(path)
+    step = data["steps"][int(where.split(".")[1])]
+    d = step["moments"] if "moments" in where else step
+    d[field + "_renamed"] = d.pop(field)
+    path.write_text(json.dumps(data), encoding="utf-8")
+    with pytest.raises(
+        RecordError, match=rf"field {re.escape(where)} missing \(written by pipeline\.stages\.contact"
+    ) as err:
+        contact_record(case, "ctc")
+    assert "\n" not in str(err.value)
