@@ -24,7 +24,7 @@ import numpy as np
 
 from pipeline.errors import PipelineError
 from pipeline.fe.load_cases import COMBINED, TOOTH_LOAD, WAVE_GENERATOR
-from pipeline.report.records import CaseRecord, case_record
+from pipeline.report.records import CaseRecord, EngagementRecord, case_record, engagement_record
 
 #: What the report says in place of the 2D parts of a 3D-only run.
 NOT_RUN_2D = "not run (3D-only run, fe3d.run_2d = false)"
@@ -71,8 +71,10 @@ class CaseData:
     row : dict
         The case's summary row (``status`` ``ok`` or ``failed``; keys carry units).
     folder : Path
-    metrics, profile, engagement : dict or None
-        ``metrics.json``, ``profile.json``, ``engagement.json`` (None if absent).
+    metrics, profile : dict or None
+        ``metrics.json``, ``profile.json`` (None if absent).
+    engagement : EngagementRecord or None
+        ``engagement.json`` through its typed record (None if absent).
     rack, tooth : ndarray, shape (n, 2), or None
         Tool profile (rack frame) and flexspline tooth (gear frame), mm.
     root, ring_root : dict of str -> ndarray, or None
@@ -97,7 +99,7 @@ class CaseData:
     folder: Path
     metrics: dict | None = None
     profile: dict | None = None
-    engagement: dict | None = None
+    engagement: EngagementRecord | None = None
     has_engagement_csv: bool = False
     rack: np.ndarray | None = None
     tooth: np.ndarray | None = None
@@ -277,7 +279,9 @@ def read_case(folder: Path, row: dict) -> CaseData:
     if (folder / "ring_root_stress.csv").is_file():
         kw["ring_root"] = read_columns(folder / "ring_root_stress.csv", where={"tooth": "0"})
     if (folder / "engagement.json").is_file():
-        kw["engagement"] = _read_json(folder / "engagement.json", required=True)
+        kw["engagement"] = engagement_record(
+            _read_json(folder / "engagement.json", required=True), folder / "engagement.json"
+        )
     kw["has_engagement_csv"] = (folder / "engagement.csv").is_file()
     if metrics is not None and "fe3d" in metrics:
         kw.update(_read_3d(folder, opt))

@@ -38,31 +38,30 @@ def engagement_table(run: RunData) -> Table | None:
     )
     for c in cases:
         e = c.engagement
-        bl = e.get("backlash_by_phi_mm", {})
-        rng = e.get("engaged_tooth_angles_deg") or [None, None]
+        bl = e.backlash_by_phi_mm
+        rng = e.engaged_tooth_angles_deg or (None, None)
         where = (
-            f"{num(e.get('interference_phi_deg'), '.1f')}, {e.get('interference_fs_segment')} / "
-            f"{e.get('interference_cs_segment')}"
-            if e.get("interference")
+            f"{num(e.interference_phi_deg, '.1f')}, {e.interference_fs_segment} / {e.interference_cs_segment}"
+            if e.interference
             else "none"
         )
         t.rows.append(
             [
                 c.name,
-                num(1e3 * e["tolerance_mm"], ".1f"),
-                str(e["teeth_engaged"]),
-                num(100 * e["teeth_engaged_fraction"], ".0f"),
-                str(e.get("teeth_interfering", 0)),
+                num(1e3 * e.tolerance_mm, ".1f"),
+                str(e.teeth_engaged),
+                num(100 * e.teeth_engaged_fraction, ".0f"),
+                str(e.teeth_interfering),
                 f"{num(rng[0], '.1f')} to {num(rng[1], '.1f')}",
-                num(1e3 * e.get("interference_depth_mm", 0.0), ".1f") if e.get("interference") else "0",
+                num(1e3 * e.interference_depth_mm, ".1f") if e.interference else "0",
                 where,
                 " / ".join(num(1e3 * bl[k], ".1f") if k in bl else "–" for k in ("10", "20", "30")),
-                num(e.get("contact_ratio_drive"), ".1f"),
+                num(e.contact_ratio_drive, ".1f"),
                 num(c.record.contact_ratio if c.record is not None else None, ".2f"),
-                num(e.get("contact_ratio_paper_claim"), ".1f"),
+                num(e.contact_ratio_paper_claim, ".1f"),
             ]
         )
-    definition = cases[0].engagement.get("contact_ratio_definition")
+    definition = cases[0].engagement.contact_ratio_definition
     if definition:
         t.note(
             f"Teeth engaged per flank and zone (kinematic): {definition}. It is not the paper's contact ratio: "
@@ -70,7 +69,7 @@ def engagement_table(run: RunData) -> Table | None:
             "gearing over the base pitch, computed by that definition in the next column (docs/theory.md "
             "section 7)."
         )
-    if any(c.engagement.get("interference") for c in cases):
+    if any(c.engagement.interference for c in cases):
         t.note(
             "Interference in the rigid model means the nominal geometry overlaps at w0 = m: the elastic rim and "
             "teeth take it up in the real drive (tip relief or a smaller w0 would remove it); it is reported, "
@@ -79,7 +78,7 @@ def engagement_table(run: RunData) -> Table | None:
     return t
 
 
-def _ranges(pairs: list, fmt: str, scale: float = 1.0) -> str:
+def _ranges(pairs, fmt: str, scale: float = 1.0) -> str:
     return ", ".join(f"{num(scale * a, fmt)} to {num(scale * b, fmt)}" for a, b in pairs) or "none"
 
 
@@ -88,7 +87,7 @@ def interfering_cases(run: RunData) -> list[tuple[str, float]]:
     case whose pair interferes at no load (rigid kinematics, design w0)."""
     out = []
     for c in run.cases:
-        depth = (c.engagement or {}).get("interference_max_per_tooth_mm")
+        depth = c.engagement.interference_max_per_tooth_mm if c.engagement is not None else None
         if depth is not None and depth > INTERFERENCE_EPS_MM:
             out.append((c.name, float(depth)))
     return out
@@ -96,7 +95,7 @@ def interfering_cases(run: RunData) -> list[tuple[str, float]]:
 
 def clash_table(run: RunData) -> Table | None:
     """No-load interference and the clash-free w0 range per case (None when no case has them)."""
-    cases = [c for c in run.cases if c.engagement and "interference_max_per_tooth_mm" in c.engagement]
+    cases = [c for c in run.cases if c.engagement is not None]
     if not cases:
         return None
     t = Table(
@@ -118,25 +117,22 @@ def clash_table(run: RunData) -> Table | None:
     )
     for c in cases:
         e = c.engagement
-        depth = e["interference_per_tooth_mm"]
-        mn = e["module_mm"] * (e["z_circular"] - e["z_flexspline"]) / 2
-        scanned = "clash_free_kappa" in e
+        depth = e.interference_per_tooth_mm
+        mn = e.module_mm * (e.z_circular - e.z_flexspline) / 2
+        scan = e.clash
         t.rows.append(
             [
                 c.name,
                 str((c.profile or {}).get("cs_generation", "rack")),
-                num(e["w0_mm"] / mn, ".3g") if mn > 0 else "–",
+                num(e.w0_mm / mn, ".3g") if mn > 0 else "–",
                 str(sum(d > INTERFERENCE_EPS_MM for d in depth)),
-                num(1e3 * e["interference_max_per_tooth_mm"], ".1f"),
-                _ranges(e["clash_free_kappa"], ".3f") if scanned else "not scanned",
-                _ranges(e["clash_free_w0_mm"], ".4f") if scanned else "not scanned",
-                _ranges(e["clash_free_engaging_kappa"], ".3f") if scanned else "not scanned",
+                num(1e3 * e.interference_max_per_tooth_mm, ".1f"),
+                _ranges(scan.clash_free_kappa, ".3f") if scan else "not scanned",
+                _ranges(scan.clash_free_w0_mm, ".4f") if scan else "not scanned",
+                _ranges(scan.clash_free_engaging_kappa, ".3f") if scan else "not scanned",
             ]
         )
-    definition = next(
-        (c.engagement["clash_scan_definition"] for c in cases if "clash_scan_definition" in c.engagement),
-        None,
-    )
+    definition = next((c.engagement.clash.clash_scan_definition for c in cases if c.engagement.clash), None)
     if definition:
         t.note(f"Clash scan: {definition}; a range ending at the scan limit may extend beyond it.")
     return t
@@ -144,7 +140,7 @@ def clash_table(run: RunData) -> Table | None:
 
 def backlash_figure(run: RunData) -> str | None:
     """Backlash against the tooth angle from the major axis, all cases on one plot."""
-    cases = [c for c in run.cases if c.engagement and c.engagement.get("backlash_by_phi_mm")]
+    cases = [c for c in run.cases if c.engagement and c.engagement.backlash_by_phi_mm]
     if not cases:
         return None
     colors = case_colors(run)
@@ -152,7 +148,7 @@ def backlash_figure(run: RunData) -> str | None:
     fig, ax = subplots(figsize=(12.0, 4.2))
     markers, styles = "osD^vP*X", ("-", "--", "-.", ":")
     for k, c in enumerate(cases):
-        bl = c.engagement["backlash_by_phi_mm"]
+        bl = c.engagement.backlash_by_phi_mm
         phi = sorted(float(k) for k in bl)
         # equal curves (two CTC tools differing only in the tip radius) stay visible:
         # each case has its own marker and dash pattern, earlier ones drawn larger

@@ -667,3 +667,65 @@ def contact_record(case_folder: Path, name: str) -> ContactRecord | None:
             order = np.argsort(arr["phi_deg"])
             teeth[t] = {c: v[order] for c, v in arr.items()}
     return ContactRecord(name, summary, teeth)
+
+
+# ---- the engagement (kinematics) stage: engagement.json (pipeline.kinematics.summary) ----
+
+_KINEMATICS = "pipeline.kinematics.summary.summarise"
+
+
+@dataclass(frozen=True)
+class ClashScan:
+    """The clash-free ranges of the WG deflection: [lo, hi] pairs of kappa = w0 / (m n) [-],
+    of w0 [mm] and of kappa that also engages, with the scan's definition."""
+
+    clash_free_kappa: tuple[tuple[float, float], ...]
+    clash_free_w0_mm: tuple[tuple[float, float], ...]
+    clash_free_engaging_kappa: tuple[tuple[float, float], ...]
+    clash_scan_definition: str
+
+
+@dataclass(frozen=True)
+class EngagementRecord:
+    """What the report reads of a case's ``engagement.json``: the pair (m [mm], Z_f, Z_c, w0
+    [mm]), teeth engaged at the tolerance [mm], the engaged angle range [deg] (empty: none),
+    contact ratios [-], backlash per tooth angle [mm] (keys: the angle in deg as text),
+    the deepest interference along the path and where it sits (``interference_phi_deg`` and
+    the segments only when there is interference), the no-load interference per ring tooth
+    [mm], and the clash scan when it ran."""
+
+    module_mm: float
+    z_flexspline: int
+    z_circular: int
+    w0_mm: float
+    tolerance_mm: float
+    teeth_engaged: int
+    teeth_engaged_fraction: float
+    teeth_interfering: int
+    engaged_tooth_angles_deg: tuple[float, ...]
+    contact_ratio_drive: float | None
+    contact_ratio_paper_claim: float | None
+    contact_ratio_definition: str
+    backlash_by_phi_mm: dict[str, float]
+    interference: bool
+    interference_depth_mm: float
+    interference_per_tooth_mm: tuple[float, ...]
+    interference_max_per_tooth_mm: float
+    interference_phi_deg: float | None = None
+    interference_fs_segment: str | None = None
+    interference_cs_segment: str | None = None
+    clash: ClashScan | None = None
+
+
+def engagement_record(data: dict, where: Path) -> EngagementRecord:
+    """Parse one engagement.json (``where``: its path, for messages)."""
+    rec = _typed(EngagementRecord, {**data, "clash": None}, "", where, _KINEMATICS)
+    if rec.interference:
+        for k in ("interference_phi_deg", "interference_fs_segment", "interference_cs_segment"):
+            if getattr(rec, k) is None:
+                raise RecordError(
+                    f"{where}: field {k} missing (written by {_KINEMATICS}; interference is true)"
+                )
+    if "clash_free_kappa" in data:
+        rec = EngagementRecord(**{**rec.__dict__, "clash": _typed(ClashScan, data, "", where, _KINEMATICS)})
+    return rec

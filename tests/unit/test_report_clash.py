@@ -6,13 +6,37 @@ from pathlib import Path
 
 from pipeline.report.data import CaseData, RunData
 from pipeline.report.engagement import clash_table, interfering_cases
+from pipeline.report.records import engagement_record
 
-BASE = {"module_mm": 0.3, "z_flexspline": 270, "z_circular": 272, "w0_mm": 0.3}
+#: the fields engagement.json always has (pipeline.kinematics.summary.summarise), no interference
+BASE = {
+    "module_mm": 0.3,
+    "z_flexspline": 270,
+    "z_circular": 272,
+    "w0_mm": 0.3,
+    "tolerance_mm": 0.005,
+    "teeth_engaged": 80,
+    "teeth_engaged_fraction": 80 / 270,
+    "teeth_interfering": 0,
+    "engaged_tooth_angles_deg": [-40.0, 40.0],
+    "contact_ratio_drive": 9.0,
+    "contact_ratio_paper_claim": None,
+    "contact_ratio_definition": "d",
+    "backlash_by_phi_mm": {"10": 0.001},
+    "interference": False,
+    "interference_depth_mm": 0.0,
+}
 
 
 def _run(*engagements: dict | None) -> RunData:
     cases = tuple(
-        CaseData(f"c{i}", {"status": "ok"}, Path("."), engagement=e, profile={"cs_generation": "conjugate"})
+        CaseData(
+            f"c{i}",
+            {"status": "ok"},
+            Path("."),
+            engagement=None if e is None else engagement_record(e, Path(f"c{i}/engagement.json")),
+            profile={"cs_generation": "conjugate"},
+        )
         for i, e in enumerate(engagements)
     )
     return RunData(Path("."), {}, {}, {}, cases)

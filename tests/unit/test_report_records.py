@@ -109,3 +109,28 @@ def test_a_mistyped_field_is_a_one_line_error():
     ) as err:
         fatigue_record(v, WHERE)
     assert "\n" not in str(err.value)
+
+
+def _engagement() -> dict:
+    """engagement.json as the kinematics stage writes it, for a small CTC pair."""
+    from pipeline.geometry.ctc import build_ctc_rack
+    from pipeline.kinematics.engagement import analyse_engagement
+    from pipeline.kinematics.summary import summarise
+
+    res = analyse_engagement(build_ctc_rack(0.5), 40, 42, w0_mm=0.5, rim_thickness_mm=0.5)
+    return json.loads(json.dumps(summarise(res)))
+
+
+def test_the_engagement_record_reads_back_the_kinematics_summary():
+    from pipeline.report.records import engagement_record
+
+    e = _engagement()
+    rec = engagement_record(e, Path("engagement.json"))
+    assert rec.teeth_engaged == e["teeth_engaged"] and rec.tolerance_mm == e["tolerance_mm"]
+    assert rec.backlash_by_phi_mm == e["backlash_by_phi_mm"] and rec.interference == e["interference"]
+    assert rec.interference_per_tooth_mm == tuple(e["interference_per_tooth_mm"])
+    e.pop("teeth_engaged_fraction")
+    with pytest.raises(
+        RecordError, match=r"field teeth_engaged_fraction missing \(written by pipeline\.kinematics"
+    ):
+        engagement_record(e, Path("engagement.json"))
