@@ -195,8 +195,8 @@ def _cycle_notes(run: RunData) -> list[str]:
     for c in run.ok_cases:
         if not c.record.has_ring:
             continue
-        m = (c.profile or {}).get("module_mm", 1.0)
-        rho = (c.profile or {}).get("min_fillet_radius_mm") or m
+        m = c.geometry.module_mm if c.geometry else 1.0
+        rho = (c.geometry.min_fillet_radius_mm if c.geometry else None) or m
         roi = ", ".join(str(t) for t in c.record.ring_roi_teeth)
         if rho < 0.02 * m:
             out.append(

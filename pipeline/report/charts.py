@@ -79,12 +79,12 @@ def fig_validation_bars(run: RunData) -> str | None:
     width = 0.8 / len(series)
     ymax = 1.0
     for i, case in enumerate(cases):
-        r = case.row
         tooth = case.record.root_stress[TOOTH_LOAD]
         fe = tooth.max_tension_mpa
-        yb = rim_factor(rim_thickness_mm(run, case), (case.profile or {}).get("tooth_height_mm"))
-        iso = r.get("iso_sigma_F0_mpa")
-        vals = (fe, r.get("lewis_stress_mpa"), iso, iso * yb if iso and yb else None)
+        yb = rim_factor(rim_thickness_mm(run, case), case.geometry.tooth_height_mm if case.geometry else None)
+        est = case.record.estimates
+        iso = est.iso_sigma_F0_mpa
+        vals = (fe, est.lewis_stress_mpa, iso, iso * yb if iso and yb else None)
         errs = (tooth.max_tension_error_mpa, 0, 0, 0)
         ymax = max([ymax, *(v for v in vals if v)])
         for k, (v, e) in enumerate(zip(vals, errs, strict=True)):

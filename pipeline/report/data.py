@@ -24,7 +24,14 @@ import numpy as np
 
 from pipeline.errors import PipelineError
 from pipeline.fe.load_cases import COMBINED, TOOTH_LOAD, WAVE_GENERATOR
-from pipeline.report.records import CaseRecord, EngagementRecord, case_record, engagement_record
+from pipeline.report.records import (
+    CaseRecord,
+    EngagementRecord,
+    ProfileRecord,
+    case_record,
+    engagement_record,
+    profile_record,
+)
 
 #: What the report says in place of the 2D parts of a 3D-only run.
 NOT_RUN_2D = "not run (3D-only run, fe3d.run_2d = false)"
@@ -112,6 +119,7 @@ class CaseData:
     pictures_3d: dict = field(default_factory=dict)
     missing: tuple[str, ...] = ()
     record: CaseRecord | None = None  # typed view of ``metrics`` (pipeline.report.records)
+    geometry: ProfileRecord | None = None  # typed view of ``profile`` (pipeline.report.records)
 
     @property
     def ok(self) -> bool:
@@ -268,6 +276,7 @@ def read_case(folder: Path, row: dict) -> CaseData:
         kw["record"] = case_record(metrics, folder / "metrics.json")
     if (p := opt("profile.json")) is not None:
         kw["profile"] = _read_json(p, required=True)
+        kw["geometry"] = profile_record(kw["profile"], p)
     if (p := opt("rack.csv")) is not None:
         kw["rack"] = _xy(p)
     if (p := opt("tooth.csv")) is not None:

@@ -123,7 +123,7 @@ def clash_table(run: RunData) -> Table | None:
         t.rows.append(
             [
                 c.name,
-                str((c.profile or {}).get("cs_generation", "rack")),
+                c.geometry.cs_generation if c.geometry else "rack",
                 num(e.w0_mm / mn, ".3g") if mn > 0 else "–",
                 str(sum(d > INTERFERENCE_EPS_MM for d in depth)),
                 num(1e3 * e.interference_max_per_tooth_mm, ".1f"),

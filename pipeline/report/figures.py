@@ -62,12 +62,12 @@ def to_base64(fig) -> str:
 
 
 def _module(case: CaseData) -> float:
-    return float((case.profile or {}).get("module_mm", 1.0))
+    return float(case.geometry.module_mm) if case.geometry else 1.0
 
 
 def _local(case: CaseData) -> np.ndarray:
     """Tooth outline in (arc on the pitch circle, r - R2) coordinates, mm."""
-    r2 = (case.profile or {}).get("pitch_radius_mm")
+    r2 = case.geometry.pitch_radius_mm if case.geometry else None
     pts = case.tooth
     r = np.hypot(pts[:, 0], pts[:, 1])
     if r2 is None:

@@ -187,20 +187,17 @@ def geometry_table(run: RunData) -> Table:
         tid="tab-geometry",
     )
     for case in run.cases:
-        p = case.profile
+        p = case.geometry
         if p is None:
             t.rows.append([case.name, *(["–"] * (len(head) - 1))])
             continue
-        cells = [case.name, *(num(p.get(k), spec) for k, spec in _GEOMETRY)]
-        if not p.get("iso_qs_in_range", True):
+        cells = [case.name, *(num(getattr(p, k), spec) for k, spec in _GEOMETRY)]
+        if not p.iso_qs_in_range:
             i = 1 + [k for k, _ in _GEOMETRY].index("iso_qs")
             cells[i] = f"{cells[i]} (out of range)"
-        under = p.get("undercut", {}) or {}
-        cells.append(str(p.get("min_fillet_segment", "–")))
+        cells.append(str(p.min_fillet_segment))
         cells.append(
-            f"yes, {100 * under.get('lost_flank_fraction', 0):.1f} % of flank"
-            if under.get("present")
-            else "no"
+            f"yes, {100 * p.undercut.lost_flank_fraction:.1f} % of flank" if p.undercut.present else "no"
         )
         t.rows.append(cells)
     return t

@@ -139,7 +139,7 @@ def _case_figure(imgs: dict, case: CaseData, lc: str, clim) -> str:
     name = f"{lc}_max_principal_mpa"
     whole = imgs[f"{name}__whole"]
     aspect = whole.shape[1] / whole.shape[0]
-    rho = (case.profile or {}).get("min_fillet_radius_mm")
+    rho = case.geometry.min_fillet_radius_mm if case.geometry else None
     point = imgs["point"]
     # fixed layout in inches: panels of height 2.9, gaps for the y labels, colour bar
     ph, left, gap, bar, right, bottom, top = 2.9, 0.75, 0.85, 0.14, 0.85, 0.5, 0.35

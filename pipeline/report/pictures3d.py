@@ -149,7 +149,7 @@ def _strip_size(b: float, m: float) -> tuple[tuple[int, int], float]:
 
 
 def _case_figure_3d(scene: _Scene3D, case: CaseData, lc: str, clim, point) -> str:
-    m = float((case.profile or {}).get("module_mm", 1.0))
+    m = float(case.geometry.module_mm) if case.geometry else 1.0
     b = float(scene.bounds[5] - scene.bounds[4])
     key = f"{lc}_max_principal_mpa"
     over, at = scene.overview(key, clim, point)

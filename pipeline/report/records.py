@@ -729,3 +729,47 @@ def engagement_record(data: dict, where: Path) -> EngagementRecord:
     if "clash_free_kappa" in data:
         rec = EngagementRecord(**{**rec.__dict__, "clash": _typed(ClashScan, data, "", where, _KINEMATICS)})
     return rec
+
+
+# ---- the geometry stage: profile.json (pipeline.stages.geometry, pipeline.geometry.metrics) ----
+
+_GEOMETRY = "pipeline.stages.geometry (outline_metrics, form_factor_numbers)"
+
+
+@dataclass(frozen=True)
+class Undercut:
+    """The generator's undercut report: whether the tool cut into the flank, and the share of
+    the flank height lost [-]."""
+
+    present: bool
+    lost_flank_fraction: float
+
+
+@dataclass(frozen=True)
+class ProfileRecord:
+    """What the report reads of a case's ``profile.json``: the generated flexspline tooth's
+    radii and thicknesses [mm], its smallest fillet radius [mm] and segment, the Lewis and
+    ISO 6336-3 factors (load at the tip) and how the circular spline was made."""
+
+    module_mm: float
+    tip_radius_mm: float
+    pitch_radius_mm: float
+    root_radius_mm: float
+    tooth_height_mm: float
+    thickness_pitch_mm: float
+    thickness_root_circle_mm: float
+    min_fillet_radius_mm: float | None
+    min_fillet_segment: str | None
+    undercut: Undercut
+    lewis_Y: float  # noqa: N815 (the standard's symbol)
+    iso_YFa: float  # noqa: N815
+    iso_YSa: float  # noqa: N815
+    iso_rhoF_mm: float  # noqa: N815
+    iso_qs: float
+    iso_qs_in_range: bool
+    cs_generation: str
+
+
+def profile_record(data: dict, where: Path) -> ProfileRecord:
+    """Parse one profile.json (``where``: its path, for messages)."""
+    return _typed(ProfileRecord, data, "", where, _GEOMETRY)

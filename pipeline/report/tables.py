@@ -88,7 +88,7 @@ def stiffness_table(run: RunData) -> Table:
         centre = case.record.root_stress[COMBINED].max_tension_at.tooth
         tooth = next((s for s in st.teeth if s.tooth == centre), None) if st else None
         k_mesh = st.mesh_torsional_n_m_per_rad if st else None
-        d = (case.profile or {}).get("pitch_radius_mm", 0) * 2
+        d = (case.geometry.pitch_radius_mm if case.geometry else 0) * 2
         ratio = (
             k_mesh / CATALOGUE_K3_N_M_PER_RAD
             if k_mesh and abs(d - CATALOGUE_PITCH_DIAMETER_MM) < 0.1 * CATALOGUE_PITCH_DIAMETER_MM

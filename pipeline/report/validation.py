@@ -77,18 +77,18 @@ def iso_lewis_table(run: RunData) -> Table:
             t.rows.append([case.name, failed_cell(t, case.row), *(["–"] * 13)])
             continue
         r, est = case.row, case.record.estimates
-        s_r, h_t = rim_thickness_mm(run, case), (case.profile or {}).get("tooth_height_mm")
+        s_r, h_t = rim_thickness_mm(run, case), case.geometry.tooth_height_mm if case.geometry else None
         yb = rim_factor(s_r, h_t)
         fe = _fe_tooth(case)
-        iso = r.get("iso_sigma_F0_mpa")
+        iso = est.iso_sigma_F0_mpa
         iso30 = (case.record.root_stress[TOOTH_LOAD].iso30_point_mpa or {}).get("drive")
         t.rows.append(
             [
                 case.name,
-                num(r.get("ft_per_width_n_per_mm"), ".4g"),
+                num(est.ft_per_width_n_per_mm, ".4g"),
                 case_stress(t, case, TOOTH_LOAD),
                 num(est.lewis_Y_at_contact, ".4g"),
-                num(r.get("lewis_stress_mpa"), ".1f"),
+                num(est.lewis_stress_mpa, ".1f"),
                 num(est.iso_YF_at_contact, ".4g"),
                 num(est.iso_YS_at_contact, ".4g") + ("" if est.iso_qs_in_range else " (q_s out of range)"),
                 num(iso, ".1f"),
@@ -110,14 +110,14 @@ def iso_lewis_table(run: RunData) -> Table:
 
 def _iso_reasons(run: RunData, case: CaseData) -> list[str]:
     """Why FE/ISO leaves the thick-rim, smooth-fillet band for one case (sentences)."""
-    r, p, est = case.row, case.profile or {}, case.record.estimates
+    p, est = case.geometry, case.record.estimates
     fe = _fe_tooth(case)
     out = []
     tooth = case.record.root_stress[TOOTH_LOAD]
     at = tooth.max_tension_at
     iso30 = (tooth.iso30_point_mpa or {}).get("drive")
-    rho_min, rho_f = p.get("min_fillet_radius_mm"), p.get("iso_rhoF_mm")
-    m = p.get("module_mm", 1.0)
+    rho_min, rho_f = (p.min_fillet_radius_mm, p.iso_rhoF_mm) if p else (None, None)
+    m = p.module_mm if p else 1.0
     if rho_min and rho_f and rho_min < 0.5 * rho_f:
         what = (
             "that sharp-corner micro-fillet (as with the paper CTC tool's 2.7 µm trochoid)"
@@ -125,29 +125,29 @@ def _iso_reasons(run: RunData, case: CaseData) -> list[str]:
             else "the concentration of this tighter fillet, which lies away from its 30° point"
         )
         out.append(
-            f"the fillet's smallest radius ({1e3 * rho_min:.3g} µm, {p.get('min_fillet_segment')}) is well below "
+            f"the fillet's smallest radius ({1e3 * rho_min:.3g} µm, {p.min_fillet_segment}) is well below "
             f"ISO's rho_F = {1e3 * rho_f:.3g} µm read at the 30° tangent, and the FE maximum sits where the "
             f"surface normal makes {num(at.normal_angle_deg, '.0f')}° with the tooth axis (60° at ISO's "
             f"30° tangent point): ISO's Y_S does not see {what}"
         )
-    if iso30 is not None and r.get("iso_sigma_F0_mpa"):
+    if iso30 is not None and est.iso_sigma_F0_mpa:
         out.append(
-            f"at ISO's own critical point the FE gives {iso30:.1f} MPa, {iso30 / r['iso_sigma_F0_mpa']:.2f} "
+            f"at ISO's own critical point the FE gives {iso30:.1f} MPa, {iso30 / est.iso_sigma_F0_mpa:.2f} "
             "times sigma_F0"
         )
-    s_r, h_t = rim_thickness_mm(run, case), p.get("tooth_height_mm")
+    s_r, h_t = rim_thickness_mm(run, case), p.tooth_height_mm if p else None
     yb = rim_factor(s_r, h_t)
     if yb is not None and yb > 1.0:
         out.append(
             f"the rim is thin (s_R/h_t = {s_r / h_t:.2f} < 1.2), which sigma_F0 leaves out; ISO's separate "
-            f"rim factor Y_B = {yb:.2f} gives FE/(sigma_F0 Y_B) = {fe / (r['iso_sigma_F0_mpa'] * yb):.2f} "
+            f"rim factor Y_B = {yb:.2f} gives FE/(sigma_F0 Y_B) = {fe / (est.iso_sigma_F0_mpa * yb):.2f} "
             "(an empirical, conservative correction)"
         )
     elif yb is None and s_r and h_t:
         out.append(f"the rim is very thin (s_R/h_t = {s_r / h_t:.2f}, below the range of ISO's Y_B)")
     if not est.iso_qs_in_range:
         out.append(
-            f"the notch parameter q_s = {num(p.get('iso_qs'), '.2f')} (tip load) is outside ISO's "
+            f"the notch parameter q_s = {num(p.iso_qs if p else None, '.2f')} (tip load) is outside ISO's "
             "1 <= q_s < 8, where Y_S is extrapolated"
         )
     return out
@@ -226,7 +226,7 @@ def thin_ring_table(run: RunData) -> Table:
     phi = math.radians(fe_cfg.get("position_deg", 0.0))
     for case in run.cases:
         s, w0 = rim_thickness_mm(run, case), w0_mm(run, case)
-        r_root = (case.profile or {}).get("root_radius_mm")
+        r_root = case.geometry.root_radius_mm if case.geometry else None
         if not case.ok or not (s and w0 and r_root):
             cell = failed_cell(t, case.row) if not case.ok else "–"
             t.rows.append([case.name, cell, *(["–"] * 5)])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 from pipeline.report.data import CaseData, RunData
 from pipeline.report.engagement import clash_table, interfering_cases
@@ -35,7 +36,7 @@ def _run(*engagements: dict | None) -> RunData:
             {"status": "ok"},
             Path("."),
             engagement=None if e is None else engagement_record(e, Path(f"c{i}/engagement.json")),
-            profile={"cs_generation": "conjugate"},
+            geometry=SimpleNamespace(cs_generation="conjugate"),  # the one profile.json field the table reads
         )
         for i, e in enumerate(engagements)
     )

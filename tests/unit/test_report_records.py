@@ -134,3 +134,26 @@ def test_the_engagement_record_reads_back_the_kinematics_summary():
         RecordError, match=r"field teeth_engaged_fraction missing \(written by pipeline\.kinematics"
     ):
         engagement_record(e, Path("engagement.json"))
+
+
+def test_the_profile_record_reads_back_the_geometry_numbers(tmp_path):
+    """profile.json as the geometry stage computes it and the run writes it."""
+    from pipeline import artifacts
+    from pipeline.config import load_config
+    from pipeline.report.records import profile_record
+    from pipeline.stages.geometry import build_geometry
+
+    cfg = load_config(Path(__file__).resolve().parents[2] / "configs" / "small.toml")
+    g = build_geometry(cfg.cases[1], cfg.generation, cfg.fe)  # the involute case
+    numbers = json.loads(
+        artifacts.write_json(tmp_path / "profile.json", g.numbers).read_text(encoding="utf-8")
+    )
+    rec = profile_record(numbers, Path("profile.json"))
+    assert rec.module_mm == numbers["module_mm"] == 0.5
+    assert rec.min_fillet_radius_mm == numbers["min_fillet_radius_mm"] and rec.iso_qs == numbers["iso_qs"]
+    assert rec.undercut.present == numbers["undercut"]["present"]
+    numbers["iso_rhoF"] = numbers.pop("iso_rhoF_mm")
+    with pytest.raises(
+        RecordError, match=r"field iso_rhoF_mm missing \(written by pipeline\.stages\.geometry"
+    ):
+        profile_record(numbers, Path("profile.json"))
