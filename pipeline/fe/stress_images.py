@@ -8,7 +8,7 @@ worker does not store colours: it samples the smoothed max principal stress at t
 pixel centres of each view (VTK's probe of the quadratic triangles, so the P2 field
 is evaluated exactly inside each element; NaN outside the mesh) and writes the value
 images, the close-ups' mesh edges and the views' extents in mm to
-``stress_images.npz`` (called from :func:`pipeline.artifacts.write_case`).  The report
+``stress_images.npz`` (called from :func:`pipeline.stages.outputs.write_case`).  The report
 colours them (:mod:`pipeline.report.pictures`) without reading the 180 MB
 ``solution.vtu`` back or rendering a scene.
 
@@ -30,7 +30,7 @@ from pipeline.fe.load_cases import COMBINED, WAVE_GENERATOR
 
 logger = logging.getLogger(__name__)
 
-#: the load cases :func:`pipeline.artifacts.write_case` pictures (the report shows what the file holds)
+#: the load cases :func:`pipeline.stages.outputs.write_case` pictures (the report shows what the file holds)
 PICTURE_CASES = (COMBINED, WAVE_GENERATOR)
 FIELD_SUFFIX = "_max_principal_mpa"  # image key: <load case><FIELD_SUFFIX>__<view>
 WHOLE_WIDTH_PX = 1000  # the report shows the whole-segment panel about 960 px wide

@@ -8,7 +8,7 @@ and the results folder (workers need no shared file system).
 Stages: ``profile`` and ``kinematics`` call the geometry stage (and the engagement
 stage) directly, the same stage functions :func:`pipeline.stages.case.run_case` calls;
 ``fe2d`` / ``full`` run the case as ``run`` does (:func:`pipeline.stages.run.process_case`:
-:func:`~pipeline.stages.case.run_case`, then :func:`pipeline.artifacts.write_case` into
+:func:`~pipeline.stages.case.run_case`, then :func:`pipeline.stages.outputs.write_case` into
 the task folder, then the row and metrics of :mod:`pipeline.stages.summary`), without /
 with the whole ring.  :func:`_run_case` is the only call to the case runner.
 """
