@@ -263,6 +263,33 @@ CONTACT_DIR = "contact"
 CONTACT_TEETH_CSV = "contact_teeth.csv"
 CONTACT_WINDUP_CSV = "contact_windup.csv"
 CONTACT_JSON = "contact.json"
+REPORT_HTML = "report.html"
+# the geometry stage's files (pipeline.export)
+PROFILE_JSON = "profile.json"
+RACK_CSV = "rack.csv"
+TOOTH_CSV = "tooth.csv"
+CS_TOOTH_CSV = "cs_tooth.csv"
+TOOTH_DXF = "tooth.dxf"
+RACK_PNG = "rack.png"
+TOOTH_PNG = "tooth.png"
+GEAR_PNG = "gear.png"
+# the engagement stage's files (pipeline.kinematics.outputs)
+ENGAGEMENT_CSV = "engagement.csv"
+TRAJECTORY_CSV = "trajectory.csv"
+ENGAGEMENT_JSON = "engagement.json"
+TRAJECTORY_PNG = "trajectory.png"
+CLEARANCE_PNG = "clearance.png"
+BACKLASH_PNG = "backlash.png"
+# the 3D segment's files (pipeline.fe3d.outputs)
+SOLUTION_3D_VTU = "solution_3d.vtu"
+ROOT_STRESS_3D_CSV = "root_stress_3d.csv"
+FILLET_LINE_3D_CSV = "fillet_line_3d.csv"
+STRESS_3D_PNG_PREFIX = "stress_3d_"  # + load case + ".png"
+
+
+def stress_3d_png(load_case: str) -> str:
+    """The 3D stage's own stress picture of one load case."""
+    return f"{STRESS_3D_PNG_PREFIX}{load_case}.png"
 
 
 def create_run_folder(out: Path) -> Path:

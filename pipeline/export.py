@@ -57,12 +57,12 @@ def write_geometry_outputs(folder: Path, g, whole_gear: bool = True) -> None:
     """Everything the geometry stage writes for one case (``g``: CaseGeometry)."""
     from pipeline import plots
 
-    artifacts.write_json(folder / "profile.json", g.numbers)
-    write_rack_csv(folder / "rack.csv", g.rack)
-    write_tooth_csv(folder / "tooth.csv", g.flexspline)
-    write_tooth_csv(folder / "cs_tooth.csv", g.circular)
-    write_tooth_dxf(folder / "tooth.dxf", g.flexspline)
-    plots.plot_rack(folder / "rack.png", g.rack, g.name)
-    plots.plot_tooth(folder / "tooth.png", g.flexspline, g.circular, g.name)
+    artifacts.write_json(folder / artifacts.PROFILE_JSON, g.numbers)
+    write_rack_csv(folder / artifacts.RACK_CSV, g.rack)
+    write_tooth_csv(folder / artifacts.TOOTH_CSV, g.flexspline)
+    write_tooth_csv(folder / artifacts.CS_TOOTH_CSV, g.circular)
+    write_tooth_dxf(folder / artifacts.TOOTH_DXF, g.flexspline)
+    plots.plot_rack(folder / artifacts.RACK_PNG, g.rack, g.name)
+    plots.plot_tooth(folder / artifacts.TOOTH_PNG, g.flexspline, g.circular, g.name)
     if whole_gear:
-        plots.plot_gear(folder / "gear.png", g.flexspline, g.circular, g.name)
+        plots.plot_gear(folder / artifacts.GEAR_PNG, g.flexspline, g.circular, g.name)

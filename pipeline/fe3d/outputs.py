@@ -113,7 +113,7 @@ def render_pictures(folder: Path, res, cases: Sequence[str] | None = None) -> li
         p.camera_position = [(0.6, 0.25, 1.0), (0, 0, 0), (0, 1, 0)]
         p.reset_camera()
         p.camera.zoom(1.3)
-        path = Path(folder) / f"stress_3d_{case}.png"
+        path = Path(folder) / artifacts.stress_3d_png(case)
         artifacts.write_screenshot(path, p)
         p.close()
         out.append(path)
@@ -123,7 +123,11 @@ def render_pictures(folder: Path, res, cases: Sequence[str] | None = None) -> li
 def write_outputs_3d(folder: Path, res, pictures: bool = True) -> list[Path]:
     """Write solution.vtu (3D), root_stress_3d.csv, fillet_line_3d.csv and the pictures."""
     folder = Path(folder)
-    files = [folder / "solution_3d.vtu", folder / "root_stress_3d.csv", folder / "fillet_line_3d.csv"]
+    files = [
+        folder / artifacts.SOLUTION_3D_VTU,
+        folder / artifacts.ROOT_STRESS_3D_CSV,
+        folder / artifacts.FILLET_LINE_3D_CSV,
+    ]
     write_solution_vtu_3d(files[0], res)
     write_columns_csv(files[1], res.samples)
     write_columns_csv(files[2], fillet_line_columns(res))

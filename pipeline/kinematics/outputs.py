@@ -44,13 +44,13 @@ def write_engagement_outputs(result: EngagementResult, folder: str | Path) -> di
     out = Path(folder)
     out = artifacts.make_folder(out)
     files = {
-        "engagement_csv": write_csv(out / "engagement.csv", result.engagement_rows()),
-        "trajectory_csv": write_csv(out / "trajectory.csv", result.trajectory_rows()),
+        "engagement_csv": write_csv(out / artifacts.ENGAGEMENT_CSV, result.engagement_rows()),
+        "trajectory_csv": write_csv(out / artifacts.TRAJECTORY_CSV, result.trajectory_rows()),
     }
-    summary = out / "engagement.json"
+    summary = out / artifacts.ENGAGEMENT_JSON
     artifacts.write_text(summary, json.dumps(_clean(result.summary()), indent=2) + "\n")
     files["summary_json"] = summary
-    files["trajectory_png"] = plot_trajectory(result, out / "trajectory.png")
-    files["clearance_png"] = plot_clearance(result, out / "clearance.png")
-    files["backlash_png"] = plot_backlash(result, out / "backlash.png")
+    files["trajectory_png"] = plot_trajectory(result, out / artifacts.TRAJECTORY_PNG)
+    files["clearance_png"] = plot_clearance(result, out / artifacts.CLEARANCE_PNG)
+    files["backlash_png"] = plot_backlash(result, out / artifacts.BACKLASH_PNG)
     return files

@@ -383,7 +383,7 @@ def build_report(folder: str | Path) -> Path:
     ctx["build_time"] = f"{time.perf_counter() - t0:.1f} s (stress pictures {t_pictures:.1f} s{extra})"
     html = _environment().get_template("report.html.j2").render(**ctx)
     total = time.perf_counter() - t0
-    out = run.folder / "report.html"
+    out = run.folder / artifacts.REPORT_HTML
     try:
         artifacts.write_text_atomic(out, html)
     except OSError as exc:

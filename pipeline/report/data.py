@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline import artifacts
 from pipeline.errors import PipelineError
 from pipeline.fe.load_cases import COMBINED, TOOTH_LOAD, WAVE_GENERATOR
 from pipeline.report.records import (
@@ -245,13 +246,14 @@ def _xy(path: Path) -> np.ndarray:
 
 def _read_3d(folder: Path, opt) -> dict:
     """The 3D segment's files of one case (``opt`` notes the missing ones)."""
-    kw: dict = {"vtu_3d": opt("solution_3d.vtu")}
-    if (p := opt("root_stress_3d.csv")) is not None:
+    kw: dict = {"vtu_3d": opt(artifacts.SOLUTION_3D_VTU)}
+    if (p := opt(artifacts.ROOT_STRESS_3D_CSV)) is not None:
         kw["root_3d"] = read_columns(p)
-    if (p := opt("fillet_line_3d.csv")) is not None:
+    if (p := opt(artifacts.FILLET_LINE_3D_CSV)) is not None:
         kw["fillet_3d"] = read_columns(p)
     kw["pictures_3d"] = {  # one per load case rendered: stress_3d_<load case>.png
-        p.stem.removeprefix("stress_3d_"): p for p in sorted(folder.glob("stress_3d_*.png"))
+        p.stem.removeprefix(artifacts.STRESS_3D_PNG_PREFIX): p
+        for p in sorted(folder.glob(artifacts.stress_3d_png("*")))
     }
     return kw
 
@@ -268,30 +270,30 @@ def read_case(folder: Path, row: dict) -> CaseData:
         return None
 
     ok = row.get("status") == "ok"
-    metrics = _read_json(folder / "metrics.json", required=False) if folder.is_dir() else None
+    metrics = _read_json(folder / artifacts.METRICS, required=False) if folder.is_dir() else None
     if ok and metrics is None:
         raise ReportInputError(f"{folder / 'metrics.json'} not found although summary.json says the case ran")
     kw: dict = {"metrics": metrics}
     if ok and metrics is not None:
-        kw["record"] = case_record(metrics, folder / "metrics.json")
-    if (p := opt("profile.json")) is not None:
+        kw["record"] = case_record(metrics, folder / artifacts.METRICS)
+    if (p := opt(artifacts.PROFILE_JSON)) is not None:
         kw["profile"] = _read_json(p, required=True)
         kw["geometry"] = profile_record(kw["profile"], p)
-    if (p := opt("rack.csv")) is not None:
+    if (p := opt(artifacts.RACK_CSV)) is not None:
         kw["rack"] = _xy(p)
-    if (p := opt("tooth.csv")) is not None:
+    if (p := opt(artifacts.TOOTH_CSV)) is not None:
         kw["tooth"] = _xy(p)
     if metrics is None or "root_stress" in metrics:  # not in a 3D-only run
-        if (p := opt("root_stress.csv")) is not None:
+        if (p := opt(artifacts.ROOT_STRESS_CSV)) is not None:
             kw["root"] = read_columns(p)
-        kw["vtu"] = opt("solution.vtu")
-    if (folder / "ring_root_stress.csv").is_file():
-        kw["ring_root"] = read_columns(folder / "ring_root_stress.csv", where={"tooth": "0"})
-    if (folder / "engagement.json").is_file():
+        kw["vtu"] = opt(artifacts.SOLUTION_VTU)
+    if (folder / artifacts.RING_ROOT_STRESS_CSV).is_file():
+        kw["ring_root"] = read_columns(folder / artifacts.RING_ROOT_STRESS_CSV, where={"tooth": "0"})
+    if (folder / artifacts.ENGAGEMENT_JSON).is_file():
         kw["engagement"] = engagement_record(
-            _read_json(folder / "engagement.json", required=True), folder / "engagement.json"
+            _read_json(folder / artifacts.ENGAGEMENT_JSON, required=True), folder / artifacts.ENGAGEMENT_JSON
         )
-    kw["has_engagement_csv"] = (folder / "engagement.csv").is_file()
+    kw["has_engagement_csv"] = (folder / artifacts.ENGAGEMENT_CSV).is_file()
     if metrics is not None and "fe3d" in metrics:
         kw.update(_read_3d(folder, opt))
     return CaseData(name=str(row["case"]), row=row, folder=folder, missing=tuple(missing) if ok else (), **kw)
@@ -322,7 +324,7 @@ def read_run(folder: str | Path) -> RunData:
     folder = Path(folder)
     if not folder.is_dir():
         raise ReportInputError(f"results folder {folder} does not exist")
-    summary = _read_json(folder / "summary.json", required=True)
+    summary = _read_json(folder / artifacts.SUMMARY_JSON, required=True)
     rows = summary.get("cases") if isinstance(summary, dict) else None
     if not isinstance(rows, list) or not all(isinstance(r, dict) and "case" in r for r in rows):
         raise ReportInputError(f"{folder / 'summary.json'}: expected {{'cases': [{{'case': ...}}, ...]}}")
@@ -333,8 +335,8 @@ def read_run(folder: str | Path) -> RunData:
                 f"{folder / 'summary.json'}: case = {name!r}: not a case name; allowed: "
                 "letters, digits, '_', '.', '-' (1 to 64, starting with a letter or digit, not a path)"
             )
-    missing = [n for n in ("resolved_config.json", "manifest.json") if not (folder / n).is_file()]
-    config = _read_json(folder / "resolved_config.json", required=False) or {}
-    manifest = _read_json(folder / "manifest.json", required=False) or {}
+    missing = [n for n in (artifacts.RESOLVED_CONFIG, artifacts.MANIFEST) if not (folder / n).is_file()]
+    config = _read_json(folder / artifacts.RESOLVED_CONFIG, required=False) or {}
+    manifest = _read_json(folder / artifacts.MANIFEST, required=False) or {}
     cases = tuple(read_case(folder / str(r["case"]), r) for r in rows)
     return RunData(folder, summary, config, manifest, cases, tuple(missing))

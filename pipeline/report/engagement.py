@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 
+from pipeline import artifacts
 from pipeline.kinematics.summary import INTERFERENCE_EPS_MM
 from pipeline.layout import adjust
 from pipeline.report.data import RunData
@@ -175,7 +176,7 @@ def case_pictures(run: RunData) -> list[tuple[str, str]]:
     """(base64 PNG, caption) of each case's trajectory plot written by the kinematics stage."""
     out = []
     for c in run.cases:
-        png = c.folder / "trajectory.png"
+        png = c.folder / artifacts.TRAJECTORY_PNG
         if png.is_file():
             out.append(
                 (
