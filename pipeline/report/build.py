@@ -9,13 +9,13 @@ whether every image decoded, for the browser test) and is written atomically to
 from __future__ import annotations
 
 import logging
-import os
 import time
 from datetime import UTC, datetime
 from pathlib import Path
 
 import jinja2
 
+from pipeline import artifacts
 from pipeline.errors import OutputError
 from pipeline.fe.load_cases import COMBINED, WAVE_GENERATOR
 from pipeline.report import (
@@ -89,7 +89,7 @@ def _findings(run: RunData) -> list[str]:
                 reason = e.convergence.reason
                 out.append(f"{c.name}, {LOAD_CASE_LABELS[lc]}: root stress not converged ({reason}).")
     for c in run.ok_cases:
-        flags = (c.metrics.get("model_range") or {}).get("flags") or []
+        flags = c.record.model_range_flags
         if flags:
             out.append(
                 f"{c.name}: OUTSIDE THE MODEL'S RANGE (linear elastic, small strain and rotation): "
@@ -119,8 +119,8 @@ def _findings_3d(run: RunData) -> list[str]:
     tops = {}
     for c in threed.cases_3d(run):
         e = threed.max_3d(c, COMBINED)
-        if e.get("max_tension_mpa") is not None:
-            tops[c.name] = (e["max_tension_mpa"], e.get("max_tension_z_mm"))
+        if e is not None:
+            tops[c.name] = (e.max_tension_mpa, e.max_tension_z_mm)
     if tops:
         lo = min(tops, key=lambda k: tops[k][0])
         hi = max(tops, key=lambda k: tops[k][0])
@@ -135,10 +135,9 @@ def _findings_3d(run: RunData) -> list[str]:
         )
     shares = {}
     for c in threed.cases_3d(run):
-        wg = threed.max_3d(c, WAVE_GENERATOR).get("max_tension_mpa")
-        comb = threed.max_3d(c, COMBINED).get("max_tension_mpa")
-        if wg is not None and comb:
-            shares[c.name] = 100 * wg / comb
+        wg, comb = threed.max_3d(c, WAVE_GENERATOR), threed.max_3d(c, COMBINED)
+        if wg is not None and comb is not None and comb.max_tension_mpa:
+            shares[c.name] = 100 * wg.max_tension_mpa / comb.max_tension_mpa
     if shares:
         listed = ", ".join(f"{k} {v:.0f} %" for k, v in shares.items())
         out.append(f"3D WG-only root maximum as a share of the combined one: {listed}.")
@@ -196,8 +195,8 @@ def _cycle_notes(run: RunData) -> list[str]:
     for c in run.ok_cases:
         if not c.record.has_ring:
             continue
-        m = (c.profile or {}).get("module_mm", 1.0)
-        rho = (c.profile or {}).get("min_fillet_radius_mm") or m
+        m = c.geometry.module_mm if c.geometry else 1.0
+        rho = (c.geometry.min_fillet_radius_mm if c.geometry else None) or m
         roi = ", ".join(str(t) for t in c.record.ring_roi_teeth)
         if rho < 0.02 * m:
             out.append(
@@ -411,11 +410,9 @@ def build_report(folder: str | Path, *, progress=None) -> Path:
     say("writing html")
     html = _environment().get_template("report.html.j2").render(**ctx)
     total = time.perf_counter() - t0
-    out = run.folder / "report.html"
-    tmp = run.folder / ".report.html.tmp"
+    out = run.folder / artifacts.REPORT_HTML
     try:
-        tmp.write_text(html, encoding="utf-8")
-        os.replace(tmp, out)
+        artifacts.write_text_atomic(out, html)
     except OSError as exc:
         raise OutputError(f"cannot write {out}: {exc}") from None
     logger.info("report %s written in %.1f s (pictures %.1f s)", out, total, t_pictures)
