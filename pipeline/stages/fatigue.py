@@ -96,9 +96,11 @@ def _relative_error(contact, point: dict) -> tuple[float | None, str]:
 
 
 def _at_point(state: dict, i: int) -> dict:
-    """One load state of :meth:`Verdict.as_dict` reduced to point ``i`` (plain scalars)."""
+    """One load state of :meth:`Verdict.as_dict` reduced to point ``i``: one-element lists,
+    the per-point layout of the kinematic verdict's states (read by the same record)."""
     return {
-        k: ({c: vals[i] for c, vals in v.items()} if isinstance(v, dict) else v[i]) for k, v in state.items()
+        k: ({c: [vals[i]] for c, vals in v.items()} if isinstance(v, dict) else [v[i]])
+        for k, v in state.items()
     }
 
 

@@ -151,8 +151,8 @@ def test_contact_verdict_follows_fixed_points_not_per_tooth_maxima():
     # Per-tooth maxima [200 180 120 60 190 170 110 50]: max 200, min 50: sa 75, sm 125,
     # n = 1 / 0.875 = 1.14286 (the old, unconservative reading)
     assert v["fatigue_safety"] == pytest.approx(1 / 1.235, rel=1e-12)
-    assert v["points"] == 2 and v["states"]["rated"]["fatigue_safety"]["goodman"] == v["fatigue_safety"]
-    assert v["states"]["no_load"]["max_mpa"] == 100.0  # the same point (A) at no load: the table x 0.5
+    assert v["points"] == 2 and v["states"]["rated"]["fatigue_safety"]["goodman"] == [v["fatigue_safety"]]
+    assert v["states"]["no_load"]["max_mpa"] == [100.0]  # the same point (A) at no load: the table x 0.5
     from pipeline.fatigue.verdict import Strength, assess
 
     every = assess(contact_tooth_cycles(_hand_stage(), peak_torque_nm=20.0), Strength(100.0, 1000.0, 800.0))
