@@ -81,7 +81,9 @@ def test_report_cell_shows_the_flag(huge_w0):
         {"status": "ok"},
         Path("."),
         metrics={"root_stress": {"wave_generator": entry}, "model_range": rng},
-        record=SimpleNamespace(root_stress={"wave_generator": stress}),
+        record=SimpleNamespace(
+            root_stress={"wave_generator": stress}, model_range_flags=tuple(rng.get("flags") or ())
+        ),
     )
     t = Table("c", ["h"])
     cell = case_stress(t, case, "wave_generator")
