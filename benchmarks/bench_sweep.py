@@ -1,6 +1,7 @@
 """Sweep throughput: serial vs local process pool vs Dask LocalCluster; cache-hit rerun; Dask overhead.
 
     python benchmarks/bench_sweep.py [--points 16] [--stage fe2d] [--levels 1] [--workers 2]
+                                     [--backends serial,pool,dask]
 
 A point is the small config's CTC case (m 0.5, Z_f 100) with its tool tip edge radius
 swept over ``--points`` values, run at ``--stage`` (``fe2d``: the 2D segment as
@@ -12,6 +13,9 @@ speed-up against serial, the machine's load average before and after (the machin
 may be shared: the numbers are only as quiet as it was), the cache-hit rerun as a
 share of the first run, and Dask's overhead: cluster start, per-task overhead of
 trivial tasks, and per point (worker-seconds not spent in tasks / points).
+CPU seconds per point are measured inside each task's process (time.process_time over
+the task, the worker's other threads included), so their ratio to serial says whether a
+task costs more in a pool or Dask worker than serially, whatever the machine's load.
 """
 
 from __future__ import annotations
@@ -48,7 +52,11 @@ def main() -> None:
     ap.add_argument("--stage", default="fe2d")
     ap.add_argument("--levels", type=int, default=1)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--backends", default="serial,pool,dask", help="comma-separated subset")
     args = ap.parse_args()
+    chosen = set(args.backends.split(","))
+    if not chosen <= {"serial", "pool", "dask"}:
+        ap.error(f"--backends {args.backends}: allowed serial, pool, dask")
 
     from pipeline.sweep.job import run_sweep
 
@@ -58,11 +66,13 @@ def main() -> None:
     print(f"load average before: {os.getloadavg()[0]:.1f}")
     rows = []
     first = {}
-    for label, sched, jobs in (
-        ("serial", None, 1),
-        (f"pool x{args.workers}", None, args.workers),
-        (f"dask LocalCluster x{args.workers}", "local", args.workers),
+    for kind, label, sched, jobs in (
+        ("serial", "serial", None, 1),
+        ("pool", f"pool x{args.workers}", None, args.workers),
+        ("dask", f"dask LocalCluster x{args.workers}", "local", args.workers),
     ):
+        if kind not in chosen:
+            continue
         t0 = time.perf_counter()
         res, _ = run_sweep(
             cfg,
@@ -75,16 +85,27 @@ def main() -> None:
         wall = time.perf_counter() - t0
         first[label] = (res, wall)
         assert res.computed == args.points and not res.failed, (label, res.failed)
-        rows.append((label, res.wall_seconds, wall, res.task_seconds))
+        rows.append((label, res.wall_seconds, wall, res.task_seconds, res.task_cpu_seconds))
         print(
             f"{label:24s} tasks loop {res.wall_seconds:7.1f} s, command {wall:7.1f} s, "
-            f"sum of task times {res.task_seconds:7.1f} s, load {os.getloadavg()[0]:.1f}"
+            f"sum of task times {res.task_seconds:7.1f} s, task CPU {res.task_cpu_seconds:7.1f} s, "
+            f"load {os.getloadavg()[0]:.1f}"
         )
-    base = rows[0][1]
-    print("\n| backend | task loop [s] | whole command [s] | speed-up vs serial (loop) | per point [s] |")
-    print("| --- | --- | --- | --- | --- |")
-    for label, loop, wall, _ in rows:
-        print(f"| {label} | {loop:.1f} | {wall:.1f} | {base / loop:.2f} | {loop / args.points:.2f} |")
+    base, base_cpu = rows[0][1], rows[0][4]
+    print(
+        f"\n| backend | task loop [s] | whole command [s] | speed-up vs {rows[0][0]} (loop) | "
+        f"per point [s] | CPU per point in the task [s] | CPU ratio vs {rows[0][0]} |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for label, loop, wall, _, cpu in rows:
+        print(
+            f"| {label} | {loop:.1f} | {wall:.1f} | {base / loop:.2f} | {loop / args.points:.2f} | "
+            f"{cpu / args.points:.2f} | {cpu / base_cpu:.2f} |"
+        )
+    if "serial" not in chosen or "dask" not in chosen:
+        print(f"load average after: {os.getloadavg()[0]:.1f}")
+        shutil.rmtree(tmp, ignore_errors=True)
+        return
 
     t0 = time.perf_counter()
     again, _ = run_sweep(cfg, tmp / "rerun", None, 1, tmp / "cache-1-None", emit=lambda s: None)

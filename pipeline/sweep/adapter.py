@@ -85,21 +85,25 @@ def plain(value):
 def evaluate(task: Task) -> dict:
     """Compute one task; never raises.
 
-    Returns ``{"row", "extra", "status", "error", "cacheable", "seconds", "files", "pid",
-    "log"}`` (``row``: the case's summary row as ``run`` writes it; ``extra``: more
+    Returns ``{"row", "extra", "status", "error", "cacheable", "seconds", "cpu_seconds",
+    "files", "pid", "log"}`` (``cpu_seconds``: the process's CPU time over the task, every
+    thread of a worker included) (``row``: the case's summary row as ``run`` writes it; ``extra``: more
     columns for the sweep table); status
     ``ok``, ``invalid`` (a GeometryError: the design cannot be built; cached, it is
     deterministic) or ``failed`` (any other error, not cached: it may be transient).
     """
     from threadpoolctl import threadpool_limits
 
-    t0 = time.perf_counter()
+    from pipeline.sweep.heap import task_heap
+
+    t0, c0 = time.perf_counter(), time.process_time()
     case = task.config.cases[0]
     log = _Capture()
     with (
         log,
         tempfile.TemporaryDirectory(prefix="hfea-sweep-") as tmp,
         threadpool_limits(task.blas_threads),
+        task_heap(),  # a Dask worker's fixed glibc thresholds cost 1.5x CPU: heap.py
     ):
         folder = Path(tmp) / case.name
         folder.mkdir()
@@ -127,6 +131,7 @@ def evaluate(task: Task) -> dict:
         "error": error,
         "cacheable": cacheable,
         "seconds": time.perf_counter() - t0,
+        "cpu_seconds": time.process_time() - c0,
         "files": files,
         "pid": os.getpid(),
         "log": log.lines,

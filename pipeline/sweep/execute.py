@@ -9,6 +9,16 @@ BLAS threads: serial runs keep one thread per core; a pool of N processes gives 
 cpu_count // N threads (as ``run --jobs``); Dask workers get one thread (LocalCluster
 with one worker thread per process; a remote worker's thread count is its own,
 so each task limits its BLAS pool to one thread through threadpoolctl).
+
+A task in a Dask worker costs the CPU time it costs serially (measured ratio 0.96-1.02
+on the small fe2d point) after two changes, both measured: (1) the nanny's
+``MALLOC_TRIM_THRESHOLD_`` made a task 1.5-1.7x slower (page faults of every large
+array; :mod:`pipeline.sweep.heap` undoes it for the task, on any cluster); (2) the
+worker's statistical profiler (``distributed.worker.profile``, a stack sample of the
+task thread every 10 ms) took another 8-11 % in the worker's other threads: it is off
+in the LocalCluster this module starts.  On a cluster of your own, switch it off in the
+workers' Dask config (``distributed.worker.profile.enabled: false``, or
+``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False`` in their environment).
 """
 
 from __future__ import annotations
@@ -21,6 +31,9 @@ logger = logging.getLogger(__name__)
 
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 _BLAS_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+#: Dask config of the LocalCluster's workers: no statistical profiler (8-11 % of a task's
+#: CPU time, measured; module docstring)
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 
 def _died(reason: str) -> dict:
@@ -30,6 +43,7 @@ def _died(reason: str) -> dict:
         "error": reason,
         "cacheable": False,
         "seconds": 0.0,
+        "cpu_seconds": 0.0,
         "files": {},
         "pid": None,
     }
@@ -126,10 +140,14 @@ class DaskBackend:
         self.address = address
         self._cluster = None
         if address == "local":
+            import dask
+
             n = jobs or os.cpu_count() or 1
-            self._cluster = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
-            )
+            # the workers take the config as it is when their nannies are made
+            with dask.config.set(LOCAL_WORKER_CONFIG):
+                self._cluster = LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+                )
             self.client = Client(self._cluster)
         else:
             self.client = Client(address)

@@ -117,6 +117,7 @@ def run_sweep(
                 "invalid": outcome.invalid,
                 "failed": outcome.failed,
                 "task_seconds": outcome.task_seconds,
+                "task_cpu_seconds": outcome.task_cpu_seconds,
                 "wall_seconds": outcome.wall_seconds,
                 "cache_stores": cache.stores,
             }

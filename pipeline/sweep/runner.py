@@ -30,6 +30,7 @@ class SweepOutcome:
     invalid: int
     task_seconds: float
     wall_seconds: float
+    task_cpu_seconds: float = 0.0  # CPU time of the computed tasks, measured in their processes
 
 
 def build_tasks(points: list[Point], stage: str, keep: str) -> tuple[list[Task], dict[str, dict]]:
@@ -86,7 +87,7 @@ def run_tasks(
         if results[i] is not None:
             prog.update(tasks[i], results[i]["status"], True, len(todo))
     sub = [dataclasses.replace(tasks[i], blas_threads=backend.blas_threads) for i in todo]
-    task_seconds = 0.0
+    task_seconds = task_cpu_seconds = 0.0
     for j, res in backend.map_unordered(evaluate, sub):
         i = todo[j]
         t = tasks[i]
@@ -98,6 +99,7 @@ def run_tasks(
             logger.info("%s/%s | %s", t.point, t.case, line)
         results[i] = {**res, "cached": False}
         task_seconds += res["seconds"]
+        task_cpu_seconds += res.get("cpu_seconds", 0.0)
         if res["status"] != "ok":
             logger.warning("%s/%s %s: %s", t.point, t.case, res["status"], res["error"])
         prog.update(t, res["status"], False, len(todo))
@@ -110,6 +112,7 @@ def run_tasks(
         invalid=sum(r["status"] == "invalid" for r in rows),
         task_seconds=task_seconds,
         wall_seconds=time.perf_counter() - t0,
+        task_cpu_seconds=task_cpu_seconds,
     )
 
 
