@@ -72,7 +72,14 @@ class SerialBackend:
 
 class PoolBackend:
     """A local pool of ``jobs`` spawned worker processes (today's ``run --jobs``); the
-    processes live until :meth:`close`, so an optimisation's batches reuse them."""
+    processes live until :meth:`close`, so an optimisation's batches reuse them.
+
+    A worker that dies (killed, out of memory) breaks a ``ProcessPoolExecutor``: every
+    task still pending fails with it.  So the tasks left unfinished are run again on a
+    new pool; the ones that had started when the pool broke (each task marks its start
+    in a folder) are suspects and run one at a time in a one-worker pool first, where
+    a death is that task's own: it alone is recorded ``failed``, the others finish.
+    """
 
     name = "pool"
 
@@ -81,51 +88,88 @@ class PoolBackend:
         self.blas_threads = max(1, (os.cpu_count() or 1) // jobs)
         self._pool = None
 
-    def _start(self):
+    def _start(self, workers: int | None = None):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
         saved = {k: os.environ.get(k) for k in _BLAS_VARS}
         os.environ.update({k: str(self.blas_threads) for k in _BLAS_VARS})  # inherited by the workers
+        n = workers or self.workers
         try:
             # spawn, not fork: gmsh, VTK and the BLAS thread pools are not fork-safe
-            self._pool = ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
-            )
+            pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"))
             # start the workers now, while the environment holds the thread counts
-            list(self._pool.map(_pid, range(self.workers)))
+            list(pool.map(_pid, range(n)))
         finally:
             for k, v in saved.items():
                 if v is None:
                     os.environ.pop(k, None)
                 else:
                     os.environ[k] = v
+        return pool
 
     def map_unordered(self, fn: Callable, tasks: list) -> Iterator[tuple[int, dict]]:
+        import functools
+        import tempfile
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
 
         if not tasks:
             return
-        if self._pool is None:
-            self._start()
-        futures = {self._pool.submit(fn, t): i for i, t in enumerate(tasks)}
+        with tempfile.TemporaryDirectory(prefix="hfea-pool-") as marks:
+            run = functools.partial(_marked, fn, marks)
+            todo = list(range(len(tasks)))
+            try:
+                while todo:
+                    if self._pool is None:
+                        self._pool = self._start()
+                    futures = {self._pool.submit(run, i, tasks[i]): i for i in todo}
+                    broken = []
+                    for fut in as_completed(futures):
+                        try:
+                            yield futures[fut], fut.result()
+                        except BrokenProcessPool:  # a worker died (out of memory, killed)
+                            broken.append(futures[fut])
+                    if not broken:
+                        return
+                    self.close()  # a broken pool cannot take more work
+                    started = [i for i in broken if os.path.exists(os.path.join(marks, str(i)))]
+                    logger.warning(
+                        "a pool worker died; %d task(s) had started (run again one at a time), "
+                        "%d not yet (run again)",
+                        len(started),
+                        len(broken) - len(started),
+                    )
+                    for i in sorted(started):
+                        yield i, self._isolated(run, i, tasks[i])
+                    todo = sorted(set(broken) - set(started))
+            except BaseException:
+                self.close()
+                raise
+
+    def _isolated(self, run: Callable, i: int, task) -> dict:
+        """Task ``i`` alone in a fresh one-worker pool: a death now is its own."""
+        from concurrent.futures.process import BrokenProcessPool
+
+        pool = self._start(1)
         try:
-            for fut in as_completed(futures):
-                try:
-                    yield futures[fut], fut.result()
-                except BrokenProcessPool as exc:  # a worker died (out of memory, killed)
-                    yield futures[fut], _died(f"worker process died: {exc}")
-        except BaseException:
-            self.close()
-            raise
-        if any(isinstance(f.exception(), BrokenProcessPool) for f in futures):
-            self.close()  # a broken pool cannot take more work; the next call starts a new one
+            return pool.submit(run, i, task).result()
+        except BrokenProcessPool as exc:
+            return _died(f"worker process died running this task alone: {exc}")
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
 
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+
+def _marked(fn: Callable, marks: str, index: int, task):
+    """``fn(task)``, with a file saying that task ``index`` started (see PoolBackend)."""
+    with open(os.path.join(marks, str(index)), "w"):
+        pass
+    return fn(task)
 
 
 class DaskBackend:
