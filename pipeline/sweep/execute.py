@@ -16,8 +16,9 @@ on the small fe2d point) after two changes, both measured: (1) the nanny's
 array; :mod:`pipeline.sweep.heap` undoes it for the task, on any cluster); (2) the
 worker's statistical profiler (``distributed.worker.profile``, a stack sample of the
 task thread every 10 ms) took another 8-11 % in the worker's other threads: it is off
-in the LocalCluster this module starts.  On a cluster of your own, switch it off in the
-workers' Dask config (``distributed.worker.profile.enabled: false``, or
+in the LocalCluster this module starts, whose event-loop checks also run less often
+(:data:`LOCAL_WORKER_CONFIG`).  On a cluster of your own, set the same in the workers'
+Dask config (``distributed.worker.profile.enabled: false`` ..., or e.g.
 ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False`` in their environment).
 """
 
@@ -31,9 +32,18 @@ logger = logging.getLogger(__name__)
 
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 _BLAS_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-#: Dask config of the LocalCluster's workers: no statistical profiler (8-11 % of a task's
-#: CPU time, measured; module docstring)
-LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+#: Dask config of the LocalCluster's workers (module docstring; measured on the small fe2d
+#: point, 2 workers): no statistical profiler (8-11 % of a task's CPU time); the event
+#: loop's periodic checks less often (the blocked-loop tick, 20 ms by default; the memory
+#: monitor, 100 ms; the system monitor, 500 ms): the worker process's wake-ups fell from
+#: ~1000 to 110-180 per task and its other threads' CPU from 0.22 to 0.05 s per 5.5 s
+#: task.  A memory limit is still enforced, within a second (a task grows over seconds).
+LOCAL_WORKER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+}
 
 
 def _died(reason: str) -> dict:

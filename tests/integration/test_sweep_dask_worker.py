@@ -3,7 +3,7 @@
 Two measured causes of a 1.5-1.7x slower task in a worker (pipeline/sweep/execute.py's
 docstring): the nanny's fixed glibc trim threshold and the worker's statistical
 profiler.  Checked here in a real worker, by state and by counted page faults (not by
-time): the profiler is off, and under :func:`pipeline.sweep.heap.task_heap` a worker
+time): the worker has the sweep's config (profiler off), and under :func:`pipeline.sweep.heap.task_heap` a worker
 thread reuses freed 1 MiB blocks, while without it nearly every page faults again.
 """
 
@@ -21,8 +21,10 @@ def _worker_state() -> dict:
 
     import dask
 
+    from pipeline.sweep.execute import LOCAL_WORKER_CONFIG
+
     return {
-        "profile": dask.config.get("distributed.worker.profile.enabled"),
+        "config": {k: dask.config.get(k) for k in LOCAL_WORKER_CONFIG},
         "trim_env": os.environ.get("MALLOC_TRIM_THRESHOLD_"),
     }
 
@@ -50,12 +52,14 @@ def _faults(with_heap: bool) -> int:
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc malloc tunables")
 def test_local_cluster_worker_has_no_profiler_and_the_task_heap_holds_in_its_thread():
-    from pipeline.sweep.execute import DaskBackend
+    from pipeline.sweep.execute import LOCAL_WORKER_CONFIG, DaskBackend
 
+    assert LOCAL_WORKER_CONFIG["distributed.worker.profile.enabled"] is False
     b = DaskBackend("local", 1)
     try:
         (state,) = b.client.run(_worker_state).values()
-        assert state["profile"] is False
+        # the worker runs with the sweep's config (no profiler, slower event-loop checks)
+        assert state["config"] == LOCAL_WORKER_CONFIG
         # Dask still sets the variable (so the worker releases memory between tasks) ...
         assert state["trim_env"] is not None
         bare = b.client.submit(_faults, False, pure=False).result()
