@@ -185,9 +185,90 @@ class Compliance:
         logger.info("compliance extended by %d DOFs (now %d)", n_new, len(all_dofs))
         return n_new
 
+    def row_compliance(self, B: sp.spmatrix, dofs: np.ndarray) -> np.ndarray:
+        """C = B G B^T for rows ``B`` whose columns are the free DOFs ``dofs`` (all in c).
+
+        B's columns are renumbered to G's order, so the product runs against the whole
+        of G without copying the block on ``dofs`` (hundreds of MB on the default ring)."""
+        pos = self.pos[np.asarray(dofs, np.int64)]
+        if np.any(pos < 0):
+            raise ValueError("row_compliance: DOFs outside the condensed set")
+        Bu = sp.coo_matrix(B)
+        Bc = sp.csr_matrix((Bu.data, (Bu.row, pos[Bu.col])), shape=(B.shape[0], len(self.dofs)))
+        BG = np.asarray(Bc @ self.G)  # G is C-ordered: no copy of it here
+        return np.asarray(Bc @ np.ascontiguousarray(BG.T))
+
     def restricted(self, dofs: np.ndarray) -> np.ndarray:
         """G on ``dofs`` (all already in c), in the given order."""
         p = self.pos[np.asarray(dofs, np.int64)]
         if np.any(p < 0):
             raise ValueError("restricted: DOFs outside the condensed set")
         return self.G[np.ix_(p, p)]
+
+
+class BlockCompliance:
+    """The compliance of a block-diagonal stiffness (bodies that touch only through contact
+    rows: the flexspline ring and an elastic circular spline), one :class:`Compliance`
+    per block.  K^-1 is block diagonal, so each block's dense G is condensed and inverted
+    on its own (the cost is the sum of the blocks' cubes, not the cube of their sum) and
+    B G B^T is the sum of the blocks' terms.  ``bounds`` are the blocks' free-DOF ranges
+    [lo, hi) in order, covering 0..n."""
+
+    def __init__(self, K: sp.spmatrix, dofs: np.ndarray, bounds, backend: str = "auto") -> None:
+        K = sp.csr_matrix(K)
+        dofs = np.unique(np.asarray(dofs, np.int64))
+        self.bounds = [(int(lo), int(hi)) for lo, hi in bounds]
+        if self.bounds[0][0] != 0 or self.bounds[-1][1] != K.shape[0]:
+            raise ValueError("BlockCompliance: the blocks must cover the system")
+        for (lo, hi), (lo2, _) in zip(self.bounds[:-1], self.bounds[1:], strict=True):
+            if hi != lo2:
+                raise ValueError("BlockCompliance: the blocks must be contiguous")
+            if K[lo:hi, hi:].nnz:
+                raise ValueError("BlockCompliance: the stiffness couples two blocks")
+        self.blocks = [
+            Compliance(K[lo:hi, lo:hi], dofs[(dofs >= lo) & (dofs < hi)] - lo, backend)
+            for lo, hi in self.bounds
+        ]
+
+    @property
+    def dofs(self) -> np.ndarray:
+        return np.concatenate([b.dofs + lo for b, (lo, _) in zip(self.blocks, self.bounds, strict=True)])
+
+    @property
+    def factorizations(self) -> int:
+        return sum(b.factorizations for b in self.blocks)
+
+    @property
+    def back_solves(self) -> int:
+        return sum(b.back_solves for b in self.blocks)
+
+    @property
+    def seconds(self) -> dict:
+        out: dict = {}
+        for b in self.blocks:
+            for k, v in b.seconds.items():
+                out[k] = out.get(k, 0.0) + v
+        return out
+
+    def _split(self, dofs: np.ndarray):
+        dofs = np.asarray(dofs, np.int64)
+        for b, (lo, hi) in zip(self.blocks, self.bounds, strict=True):
+            sel = (dofs >= lo) & (dofs < hi)
+            yield b, lo, sel
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        x = np.empty_like(np.asarray(rhs, float))
+        for b, (lo, hi) in zip(self.blocks, self.bounds, strict=True):
+            x[lo:hi] = b.solve(rhs[lo:hi])
+        return x
+
+    def extend(self, dofs: np.ndarray) -> int:
+        return sum(b.extend(np.asarray(dofs)[sel] - lo) for b, lo, sel in self._split(dofs))
+
+    def row_compliance(self, B: sp.spmatrix, dofs: np.ndarray) -> np.ndarray:
+        B = sp.csc_matrix(B)
+        C = np.zeros((B.shape[0], B.shape[0]))
+        for b, lo, sel in self._split(dofs):
+            if sel.any():
+                C += b.row_compliance(B[:, np.flatnonzero(sel)], np.asarray(dofs)[sel] - lo)
+        return C

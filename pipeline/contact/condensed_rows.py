@@ -29,7 +29,6 @@ import logging
 import time
 
 import numpy as np
-import scipy.sparse as sp
 
 from pipeline.contact.active_set import ActiveSetResult
 from pipeline.contact.compliance import Compliance
@@ -67,14 +66,7 @@ def solve_rows_condensed(
     if np.any(fpos[used] < 0):
         raise ContactError("a contact row acts on a Dirichlet DOF")
     comp.extend(fpos[used])
-    # B with its columns renumbered to the compliance's DOF order, so that B G B^T is
-    # formed against the whole of G without copying the block on ``used`` (hundreds of
-    # MB on the default ring)
-    pos = comp.pos[fpos[used]]
-    Bu = B[:, used].tocoo()
-    Bc = sp.csr_matrix((Bu.data, (Bu.row, pos[Bu.col])), shape=(B.shape[0], len(comp.dofs)))
-    BG = np.asarray(Bc @ comp.G)  # comp.G is C-ordered: no copy of it here
-    C = np.asarray(Bc @ np.ascontiguousarray(BG.T))
+    C = comp.row_compliance(B[:, used], fpos[used])
     C = 0.5 * (C + C.T)
     q = allr.g0 + B @ u_a
     b = B @ u_b

@@ -69,7 +69,7 @@ import scipy.sparse as sp
 from pipeline.config_contact import ContactConfig
 from pipeline.contact.active_set import ActiveSetResult, solve_active_set
 from pipeline.contact.cam import cam_polyline
-from pipeline.contact.compliance import Compliance
+from pipeline.contact.compliance import BlockCompliance, Compliance
 from pipeline.contact.condensed_rows import solve_rows_condensed
 from pipeline.contact.cup import cup_torsional_stiffness, spring_line_stiffness
 from pipeline.contact.lcp import ContactError
@@ -233,6 +233,11 @@ CS_SMOOTH_SIGMA_COEF = 1.7e-4
 # inverse grows with its cube); a node outside it that comes within the search
 # distance is added by back-solves, so the results do not depend on it.
 PRESET_FACTOR = 2.0
+# The elastic CS's surface nodes condensed up front: within this many search distances
+# (plus two CS segments) of those tooth nodes.  Its own block of the compliance, so its
+# cost is its own cube; 2.0 gave 9958 CS nodes on the default ring (a 20 k-DOF dense
+# block), 1.0 about half (measured below in the note of this constant's session)
+CS_PRESET_FACTOR = 1.0
 CS_SMOOTH_STEP_COEF = 0.008
 
 
@@ -435,6 +440,7 @@ def solve_ring_contact(
         return joined, cand, len(bore)
 
     fpos = comp = u_a = u_b = None
+    setup_s = 0.0
     lcp_s = [0.0]
     if cfg.solver == "condensed":
         t0 = time.perf_counter()
@@ -459,7 +465,7 @@ def solve_ring_contact(
             if cs_body is not None and near.any():
                 mn = np.unique(cs_master.nodes)
                 d, _ = cKDTree(x_kin[near]).query(locs_all[:, mn].T)
-                pre.append(mn[d < PRESET_FACTOR * search + 2.0 * cs_body.seg_mm])
+                pre.append(mn[d < CS_PRESET_FACTOR * search + 2.0 * cs_body.seg_mm])
         nodes0 = np.unique(np.concatenate(pre)) if pre else np.zeros(0, np.int64)
         logger.info(
             "condensed set: %d bore nodes, %d tooth nodes near the CS (of %d), %d nodes in all",
@@ -469,7 +475,12 @@ def solve_ring_contact(
             len(nodes0),
         )
         say(f"condensing the ring onto {2 * len(nodes0)} contact DOFs")
-        comp = Compliance(Kf, fpos[np.concatenate([2 * nodes0, 2 * nodes0 + 1])], fe_cfg.backend)
+        dofs0 = fpos[np.concatenate([2 * nodes0, 2 * nodes0 + 1])]
+        if cs_body is None:
+            comp = Compliance(Kf, dofs0, fe_cfg.backend)
+        else:  # two bodies, coupled only by the rows: each condensed and inverted on its own
+            n_fs_free = int(np.count_nonzero(free[:n_fs]))
+            comp = BlockCompliance(Kf, dofs0, [(0, n_fs_free), (n_fs_free, Kf.shape[0])], fe_cfg.backend)
         ua_v, ub_v = np.zeros(N_all), np.zeros(N_all)
         ua_v[D_all], ub_v[D_all] = va_all, vb_all
         KfD = K_all[free][:, D_all]
@@ -477,7 +488,7 @@ def solve_ring_contact(
         sol = comp.solve(rhs)
         ua_v[free], ub_v[free] = sol[:, 0], sol[:, 1]
         u_a, u_b = ua_v, ub_v
-        comp.seconds["setup_s"] = time.perf_counter() - t0
+        setup_s = time.perf_counter() - t0
 
     def solve(rows, target, active0):
         """(result, factorisations) of one linearisation."""
@@ -705,6 +716,7 @@ def solve_ring_contact(
             "root_stress_s": t_post,
             "factorizations_wave_generator": facts,
             **_cost(cfg.solver, comp, steps, facts),
+            **({"setup_s": setup_s} if comp is not None else {}),
             "assemble_s": t_asm + (cs_body.assemble_s if cs_body is not None else 0.0),
             "lcp_s": lcp_s[0],
         },

@@ -8,6 +8,7 @@ import json
 import os
 import signal
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -283,6 +284,10 @@ def test_an_interrupted_run_records_how_it_ended(tmp_path, capsys, monkeypatch, 
 
     def interrupted(*a, **kw):
         os.kill(os.getpid(), sig)
+        # the Python-level handler runs at the interpreter's next check, which a C call
+        # such as AssertionError() need not be: a sleep is cut short by the signal and
+        # its handler runs there (without it the raise below won a race once in CI)
+        time.sleep(10)
         raise AssertionError("the signal must interrupt")  # pragma: no cover
 
     monkeypatch.setattr(stages_run, "run_all", interrupted)

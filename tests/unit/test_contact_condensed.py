@@ -72,3 +72,47 @@ def test_bordered_pdas_meets_the_torque_and_complementarity(S):
     u = slice(2, n)
     assert lam[u].min() >= 0 and g[u].min() >= -1e-10 * scale
     assert np.abs(lam[u] * g[u]).max() <= 1e-10 * scale * np.abs(lam).max()
+
+
+def test_block_compliance_equals_the_whole_on_a_block_diagonal_system():
+    # two bodies coupled only by contact rows: the blocks' compliances, condensed on their
+    # own, give the same B G B^T, back-solves and extension as one compliance of the
+    # whole (the route the elastic circular spline takes); round-off only
+    import scipy.sparse as sp
+
+    from pipeline.contact.compliance import BlockCompliance
+
+    K1, K2 = _laplacian(), 2.0 * _laplacian()
+    K = sp.block_diag([K1, K2], format="csr")
+    n1, n = K1.shape[0], K.shape[0]
+    rng = np.random.default_rng(5)
+    c = np.sort(rng.choice(n, 80, replace=False))
+    whole = Compliance(K, c, backend="superlu", schur=False)
+    block = BlockCompliance(K, c, [(0, n1), (n1, n)], backend="superlu")
+    rows = rng.choice(c, (25, 2))
+    B = sp.csr_matrix((rng.normal(size=50), (np.repeat(np.arange(25), 2), rows.ravel())), shape=(25, n))
+    used = np.unique(B.indices)
+    scale = np.abs(np.linalg.inv(K.toarray())).max()
+    np.testing.assert_allclose(
+        block.row_compliance(B[:, used], used),
+        whole.row_compliance(B[:, used], used),
+        rtol=0,
+        atol=1e-12 * scale,
+    )
+    rhs = rng.normal(size=(n, 2))
+    np.testing.assert_allclose(
+        block.solve(rhs), whole.solve(rhs), rtol=0, atol=1e-10 * np.abs(whole.solve(rhs)).max()
+    )
+    more = rng.choice(np.setdiff1d(np.arange(n), c), 9, replace=False)
+    assert block.extend(more) == whole.extend(more) == 9
+    B2 = sp.csr_matrix((np.ones(9), (np.arange(9), more)), shape=(9, n))
+    np.testing.assert_allclose(
+        block.row_compliance(B2[:, np.sort(more)], np.sort(more)),
+        whole.row_compliance(B2[:, np.sort(more)], np.sort(more)),
+        rtol=0,
+        atol=1e-12 * scale,
+    )
+    with pytest.raises(ValueError, match="couples"):
+        BlockCompliance(
+            K + sp.csr_matrix(([1e-3], ([0], [n - 1])), shape=(n, n)), c, [(0, n1), (n1, n)], "superlu"
+        )
