@@ -234,9 +234,10 @@ CS_SMOOTH_SIGMA_COEF = 1.7e-4
 # distance is added by back-solves, so the results do not depend on it.
 PRESET_FACTOR = 2.0
 # The elastic CS's surface nodes condensed up front: within this many search distances
-# (plus two CS segments) of those tooth nodes.  Its own block of the compliance, so its
-# cost is its own cube; 2.0 gave 9958 CS nodes on the default ring (a 20 k-DOF dense
-# block), 1.0 about half (measured below in the note of this constant's session)
+# (plus two CS segments) of those tooth nodes.  They are a block of their own in the
+# compliance (:class:`~pipeline.contact.compliance.BlockCompliance`), so their cost is
+# their own cube: on ctc_r0.38m of compare.toml 2.0 gave 9958 CS nodes, 1.0 gives 8374
+# (16 748 DOFs; the full-size elastic solve at 0 / 54 / 108 / 216 N m then took 146 s)
 CS_PRESET_FACTOR = 1.0
 CS_SMOOTH_STEP_COEF = 0.008
 
