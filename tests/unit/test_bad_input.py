@@ -284,15 +284,23 @@ def test_an_interrupted_run_records_how_it_ended(tmp_path, capsys, monkeypatch, 
 
     def interrupted(*a, **kw):
         os.kill(os.getpid(), sig)
-        # the Python-level handler runs at the interpreter's next check, which a C call
-        # such as AssertionError() need not be: a sleep is cut short by the signal and
-        # its handler runs there (without it the raise below won a race once in CI)
+        # the Python-level handler runs at the interpreter's next check point, which a C
+        # call such as AssertionError() is not: a sleep is cut short by the signal and
+        # the handler raises there
         time.sleep(10)
         raise AssertionError("the signal must interrupt")  # pragma: no cover
 
     monkeypatch.setattr(stages_run, "run_all", interrupted)
+    # a process started in the background by a non-interactive shell inherits SIGINT
+    # ignored (and the run rightly keeps it so): give the test the terminal's default
+    if sig == signal.SIGINT:
+        old = signal.signal(signal.SIGINT, signal.default_int_handler)
     out = tmp_path / "out"
-    rc, _ = _cli(capsys, ["run", str(SMALL), "--out", str(out), "--no-ring"])
+    try:
+        rc, _ = _cli(capsys, ["run", str(SMALL), "--out", str(out), "--no-ring"])
+    finally:
+        if sig == signal.SIGINT:
+            signal.signal(signal.SIGINT, old)
     assert rc == 128 + sig
     man = json.loads((out / "manifest.json").read_text())
     assert man["status"] == "interrupted" and man["end_utc"] and "cases_status" not in man
