@@ -6,12 +6,22 @@ summary and the report say the same thing from the same numbers.
 
 from __future__ import annotations
 
+import numpy as np
+
 from pipeline.fatigue.ranking import Entry, Ranking, rank
 
 #: Accuracy of the generated tooth outline against an independent cut-blank
 #: construction, as a fraction of the module (README "generation" row): two flanks
 #: make the backlash's error estimate.
 OUTLINE_ACCURACY_PER_MODULE = 1e-4
+
+#: Relative uncertainty of a wind-up stiffness from the contact method, beyond the mesh:
+#: the CalculiX contact cross-check (``benchmarks/calculix_contact.py``, an independent
+#: node-to-surface penalty formulation on the same ring mesh and CS polyline) agrees on the
+#: torsional mesh stiffness between 20 and 40 N m to +1.0 %.  Two profiles whose wind-up
+#: stiffnesses differ by less than that are not told apart by the method, however small
+#: their discretisation errors (the two CTCs of the default comparison differ by 0.04 %).
+WINDUP_METHOD_REL = 0.01
 
 #: (quantity label, value column, error column or None, better)
 QUANTITIES = (
@@ -29,9 +39,10 @@ QUANTITIES = (
 #: Ranked first when any case ran the contact stage (:mod:`pipeline.stages.contact`):
 #: the worst tooth root stress from contact at the rated torque, its fatigue factor and
 #: the wind-up (mesh + rim) secant stiffness.  Errors: the root stress's is the segment's
-#: discretisation error at the same element sizes; the stiffness's is the central tooth
-#: stiffness's relative Richardson error applied to the wind-up value (same mesh rules; it
-#: covers discretisation, not the cup stand-in or the rigid CS).
+#: discretisation error at the same element sizes; the stiffness's combines (root sum of
+#: squares) the central tooth stiffness's relative Richardson error applied to the wind-up
+#: value (same mesh rules: discretisation) with :data:`WINDUP_METHOD_REL` (the contact
+#: method itself); neither covers the cup stand-in or the rigid CS.
 CONTACT_QUANTITIES = (
     (
         "root stress from contact, rated torque [MPa]",
@@ -63,7 +74,9 @@ def _value(row: dict, key: str | None):
     if key == "contact_windup_error_n_m_per_rad":
         k, ek = row.get("tooth_stiffness_n_per_mm_um"), row.get("tooth_stiffness_error_n_per_mm_um")
         kw = row.get("contact_windup_mesh_rim_stiffness_n_m_per_rad")
-        return None if not k or ek is None or kw is None else abs(ek / k) * kw
+        if not k or ek is None or kw is None:
+            return None
+        return abs(kw) * float(np.hypot(ek / k, WINDUP_METHOD_REL))
     if key == "backlash_error_um":
         m = row.get("module_mm")
         return None if m is None else 2 * OUTLINE_ACCURACY_PER_MODULE * m * 1e3

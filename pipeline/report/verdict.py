@@ -261,7 +261,9 @@ def ranking_table(run: RunData) -> tuple[Table, list[str]] | tuple[None, list[st
         t.rows.append([f"{rk.quantity} ({rk.better} is better)", *cells, rk.sentence().split(": ", 1)[1]])
     t.note(
         "Errors: root stress, Richardson estimate over the mesh levels; fatigue factor, from the stresses' "
-        "error; stiffness, Richardson estimate of the central tooth's stiffness; backlash, twice the outline "
+        "error; tooth stiffness, Richardson estimate of the central tooth's stiffness; wind-up stiffness, that "
+        "relative error combined with the contact method's 1 % (its agreement with an independent CalculiX "
+        "contact solution); backlash, twice the outline "
         "accuracy 1e-4 m against the cut-blank construction. 'not ranked': failed, not converged or no error "
         "estimate."
     )
