@@ -118,6 +118,13 @@ class PoolBackend:
                     os.environ[k] = v
         return pool
 
+    def start(self) -> None:
+        """Spawn the workers now (:func:`make_backend` does, as a LocalCluster starts when
+        made), so the task loop's time holds the tasks, not the process start-up; a pool
+        that broke is started again by :meth:`map_unordered`."""
+        if self._pool is None:
+            self._pool = self._start()
+
     def map_unordered(self, fn: Callable, tasks: list) -> Iterator[tuple[int, dict]]:
         import functools
         import tempfile
@@ -237,4 +244,8 @@ def make_backend(scheduler: str | None, jobs: int | None, n_tasks: int):
         return DaskBackend(address, jobs)
     jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     jobs = max(1, min(jobs, n_tasks))
-    return SerialBackend() if jobs == 1 else PoolBackend(jobs)
+    if jobs == 1:
+        return SerialBackend()
+    pool = PoolBackend(jobs)
+    pool.start()
+    return pool
