@@ -1,15 +1,15 @@
 """Whole-ring contact: cost split and the load-sharing numbers of one config's cases.
 
 Run: python benchmarks/bench_contact.py [CONFIG] [--case NAME ...] [--coarse F] [--roi N]
-         [--solver condensed|factorize] [--cs rigid|elastic|both] [--no-kinematic] [--max-outer N] [--cup-sensitivity]
+         [--solver condensed|factorize] [--cs rigid|elastic|both] [--no-kinematic] [--max-outer N] [--cup-sensitivity [F ...]]
 Per case and circular-spline model (rigid, elastic): ring DOFs, tooth candidates,
 condensed DOFs, factorisations and back-solve right-hand sides, seconds by part (mesh,
 assemble, factorise, condense, back-solves, LCP, recovery), CPU time and load; per torque (0, T/2, T, 2T with T = fe.torque_nm): teeth
 in contact on the drive and coast sides, peak tooth force, peak contact pressure,
 largest root stress of any tooth, the moment balance, and the wind-up slopes; beside
 them the kinematic model (today's ring with the sine share): its largest root stress.
-``--cup-sensitivity`` instead solves the Z 40 test ring of
-tests/integration/test_contact_ring.py with the cup stiffness x 0.1, 1 and 10.
+``--cup-sensitivity [F ...]`` instead solves each chosen case at its config's contact settings
+with the cup stand-in's stiffness x 1, 0.1 and 10 (or the factors given) at 0, T/2 and T.
 Exit status 1 if any moment balance is off by more than 1e-6 (relative), or, for the
 elastic CS, its support reaction does not balance the tooth forces on it to 1e-6.
 """
@@ -101,23 +101,33 @@ def _case(
     return bool(ok)
 
 
-def _cup_sensitivity() -> None:
-    sys.path.insert(0, "tests/integration")
-    import test_contact_ring as t
+def _cup_sensitivity(cfg, case, factors) -> None:
+    """The case at its config's contact settings with the cup stand-in's stiffness times each
+    factor: what the tangential-spring cup (docs/theory.md section 10) decides."""
+    from pipeline.contact.ring import solve_ring_contact
+    from pipeline.stages.geometry import build_geometry
 
-    teeth = t.teeth.__wrapped__()
-    mesh = t.mesh.__wrapped__(teeth)
+    g = build_geometry(case, cfg.generation, cfg.fe)
+    T = cfg.fe.torque_nm
     base = None
-    for f in (1.0, 0.1, 10.0):
-        r = t._run(teeth, mesh, t.M, "cam", cs=True, torques_nm=(0.0, 20.0), cup_stiffness_factor=f)
-        s = r.steps[-1]
+    print(f"\n== {case.name}: cup stand-in stiffness x factor, torques 0, T/2, T (T = {T:g} N m)")
+    for f in factors:
+        cc = cfg.contact.model_copy(update={"cup_stiffness_factor": f, "torques_nm": (0.0, T / 2, T)})
+        t0 = time.perf_counter()
+        r = solve_ring_contact(fs_outline=g.flexspline, cs_outline=g.circular, fe_cfg=cfg.fe, contact_cfg=cc)
+        s, w = r.steps[-1], r.windup
+        root = float(np.nanmax(s.root_stress_mpa))
         if base is None:
-            base = s
-        dF = np.abs(s.tooth_force_n - base.tooth_force_n).max() / base.tooth_force_n.max()
-        dS = np.abs(s.root_stress_mpa - base.root_stress_mpa).max() / np.abs(base.root_stress_mpa).max()
+            base = (s.tooth_force_n, root, w["slope_mesh_nm_per_rad"][-1])
+        dF = np.abs(s.tooth_force_n - base[0]).max() / base[0].max()
         print(
-            f"cup x {f:4g}: rotation {s.rotation_rad * 1e3:.4f} mrad, teeth drive {s.teeth_drive} coast {s.teeth_coast}, "
-            f"peak tooth force {s.tooth_force_n.max():.1f} N, max change vs x1: tooth force {dF:.2%}, root stress {dS:.2%}"
+            f"cup x {f:6g}: K_cup {r.cup_stiffness_nm_per_rad:.4g} N m/rad, rotation {s.rotation_rad * 1e3:.4f} mrad "
+            f"(mesh + rim {w['rotation_mesh_rad'][-1] * 1e3:.4f}), teeth drive {s.teeth_drive} coast {s.teeth_coast}, "
+            f"peak tooth force {s.tooth_force_n.max():.1f} N, root stress max {root:.1f} MPa ({root / base[1] - 1:+.1%}), "
+            f"wind-up T/2->T incl. cup {w['slope_nm_per_rad'][-1]:.4g}, mesh + rim {w['slope_mesh_nm_per_rad'][-1]:.4g} N m/rad "
+            f"({w['slope_mesh_nm_per_rad'][-1] / base[2]:.2f} x); largest tooth-force change {dF:.1%} of the peak "
+            f"({time.perf_counter() - t0:.0f} s)",
+            flush=True,
         )
 
 
@@ -127,7 +137,13 @@ def main(argv=None) -> int:
     p.add_argument("--case", action="append")
     p.add_argument("--coarse", type=float, default=3.0)
     p.add_argument("--roi", type=int, default=1)
-    p.add_argument("--cup-sensitivity", action="store_true")
+    p.add_argument(
+        "--cup-sensitivity",
+        nargs="*",
+        type=float,
+        metavar="FACTOR",
+        help="solve each case with the cup stiffness x these factors (default 1 0.1 10) instead",
+    )
     p.add_argument("--solver", choices=("condensed", "factorize"), default="condensed")
     p.add_argument("--cs", choices=("rigid", "elastic", "both"), default="both")
     p.add_argument("--max-outer", type=int, default=8, help="re-linearisations per torque")
@@ -135,12 +151,14 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s: %(message)s")
     logging.getLogger("pipeline.contact.ring").setLevel(logging.INFO)
-    if a.cup_sensitivity:
-        _cup_sensitivity()
-        return 0
     from pipeline.config import load_config
 
     cfg = load_config(a.config)
+    if a.cup_sensitivity is not None:
+        for case in cfg.cases:
+            if not a.case or case.name in a.case:
+                _cup_sensitivity(cfg, case, a.cup_sensitivity or (1.0, 0.1, 10.0))
+        return 0
     ok = True
     for case in cfg.cases:
         if a.case and case.name not in a.case:

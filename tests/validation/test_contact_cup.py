@@ -1,0 +1,85 @@
+"""Sensitivity of the contact solution to the cup stand-in (tangential bore springs).
+
+The 2D ring has no cup: the output torque reaches the bore through tangential springs
+whose line stiffness is the thin-tube torsion K_cup = G 2 pi R^3 h / L spread over the
+bore (pipeline/contact/cup.py, docs/theory.md section 10).  How much the results hang on
+that stand-in is checked here on the Z 40 clash-free pair of
+:mod:`pipeline.verification.calculix_contact` (radial bore, 0 / 20 / 40 N m) with K_cup
+times 0.01 ... 1000; the default comparison's own sensitivity (ctc_r0.38m, x 0.1 / 1 / 10)
+is measured with ``benchmarks/bench_contact.py --cup-sensitivity`` and stated in
+docs/theory.md.
+"""
+
+import numpy as np
+import pytest
+
+from pipeline.config_contact import ContactConfig
+from pipeline.contact.ring import solve_ring_contact
+from pipeline.verification import calculix_contact as cc
+
+pytestmark = pytest.mark.slow
+FACTORS = (0.01, 0.1, 1.0, 10.0, 100.0, 1000.0)
+T_NM = 40.0
+
+
+@pytest.fixture(scope="module")
+def solutions():
+    fs, cs = cc._teeth("conjugate")
+    fe_cfg = cc._fe_cfg(boundary_coef=0.5, fillet_factor=1.0)
+    geom, _, sk = cc._ring(fs, fe_cfg)
+    out = {}
+    for f in FACTORS:
+        cfg = ContactConfig(
+            enabled=True,
+            bore="radial",
+            roi_teeth=1,
+            coarse_factor=1.0,
+            torques_nm=(0.0, T_NM / 2, T_NM),
+            cup_stiffness_factor=f,
+        )
+        out[f] = solve_ring_contact(
+            fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=(geom, sk)
+        )
+    return out
+
+
+def _last(r):
+    s = r.steps[-1]
+    return s, float(np.nanmax(s.root_stress_mpa)), r.windup
+
+
+def test_soft_cup_adds_its_twist_and_leaves_the_ring_alone(solutions):
+    # As K_cup -> 0 the cup takes the twist T / K_cup and the ring's own state stops
+    # depending on it: the mesh + rim rotation (cup twist removed) of x 0.01 and x 0.1 agree
+    # to 2 % (measured 0.5 %), and at x 0.01 the cup's twist is over 90 % of the rotation
+    # (measured 91.4 %).
+    s1, _, w1 = _last(solutions[0.01])
+    _, _, w2 = _last(solutions[0.1])
+    assert abs(w1["rotation_mesh_rad"][-1] / w2["rotation_mesh_rad"][-1] - 1) < 0.02
+    cup_twist = T_NM / solutions[0.01].cup_stiffness_nm_per_rad  # N m / (N m/rad)
+    assert cup_twist / s1.rotation_rad > 0.9
+
+
+def test_stiff_cup_has_a_limit(solutions):
+    # As K_cup -> infinity the bore is held to the ideal wave plus the output rotation: x 100
+    # and x 1000 agree on the mesh + rim slope T/2 -> T to 2 % (measured 0.4 %) and on every
+    # tooth force to 5 % of the largest (measured 3.1 %): the stand-in has a rigid-cup limit,
+    # the results do not run away with its stiffness.
+    sa, _, wa = _last(solutions[100.0])
+    sb, _, wb = _last(solutions[1000.0])
+    assert abs(wa["slope_mesh_nm_per_rad"][-1] / wb["slope_mesh_nm_per_rad"][-1] - 1) < 0.02
+    assert np.abs(sa.tooth_force_n - sb.tooth_force_n).max() < 0.05 * sb.tooth_force_n.max()
+
+
+def test_root_stress_on_the_test_pair_within_five_percent_over_a_decade_of_cup_stiffness(solutions):
+    # The ranking's quantity on this pair: the largest root stress under load moves by less
+    # than 5 % when K_cup is divided or multiplied by 10 (measured +0.45 / -1.95 %).  On the
+    # default comparison it moved by 0.6 to 11 % (docs/theory.md section 10, the DCA the
+    # most), and the load distribution much more (here 1.5 / 13 % of the peak tooth force,
+    # there 21 to 71 %), which is why the report states the stand-in.
+    _, root1, _ = _last(solutions[1.0])
+    for f in (0.1, 10.0):
+        _, root, _ = _last(solutions[f])
+        assert abs(root / root1 - 1) < 0.05, (f, root, root1)
+    for r in solutions.values():  # every solve balances the torque (round-off only)
+        assert abs(r.steps[-1].moments["teeth_nm"] - T_NM) < 1e-6 * T_NM
