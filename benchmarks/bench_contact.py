@@ -2,6 +2,7 @@
 
 Run: python benchmarks/bench_contact.py [CONFIG] [--case NAME ...] [--coarse F] [--roi N]
          [--solver condensed|factorize] [--cs rigid|elastic|both] [--no-kinematic] [--max-outer N] [--cup-sensitivity [F ...]]
+         [--cup-modal [N_MAX ...]]
 Per case and circular-spline model (rigid, elastic): ring DOFs, tooth candidates,
 condensed DOFs, factorisations and back-solve right-hand sides, seconds by part (mesh,
 assemble, factorise, condense, back-solves, LCP, recovery), CPU time and load; per torque (0, T/2, T, 2T with T = fe.torque_nm): teeth
@@ -9,7 +10,9 @@ in contact on the drive and coast sides, peak tooth force, peak contact pressure
 largest root stress of any tooth, the moment balance, and the wind-up slopes; beside
 them the kinematic model (today's ring with the sine share): its largest root stress.
 ``--cup-sensitivity [F ...]`` instead solves each chosen case at its config's contact settings
-with the cup stand-in's stiffness x 1, 0.1 and 10 (or the factors given) at 0, T/2 and T.
+with the cup stand-in's stiffness x 1, 0.1 and 10 (or the factors given) at 0, T/2 and T;
+``--cup-modal [N ...]`` with the uniform cup and the modal cup (each wave number up to N its
+own edge stiffness from the 3D cup-wall FE; default N = 12 and 24).
 Exit status 1 if any moment balance is off by more than 1e-6 (relative), or, for the
 elastic CS, its support reaction does not balance the tooth forces on it to 1e-6.
 """
@@ -101,18 +104,19 @@ def _case(
     return bool(ok)
 
 
-def _cup_sensitivity(cfg, case, factors) -> None:
-    """The case at its config's contact settings with the cup stand-in's stiffness times each
-    factor: what the tangential-spring cup (docs/theory.md section 10) decides."""
+def _cup_sensitivity(cfg, case, variants) -> None:
+    """The case at its config's contact settings with each cup stand-in of ``variants``
+    ((label, ContactConfig update) pairs, the first the base): what the tangential-spring
+    cup (docs/theory.md section 10) decides."""
     from pipeline.contact.ring import solve_ring_contact
     from pipeline.stages.geometry import build_geometry
 
     g = build_geometry(case, cfg.generation, cfg.fe)
     T = cfg.fe.torque_nm
     base = None
-    print(f"\n== {case.name}: cup stand-in stiffness x factor, torques 0, T/2, T (T = {T:g} N m)")
-    for f in factors:
-        cc = cfg.contact.model_copy(update={"cup_stiffness_factor": f, "torques_nm": (0.0, T / 2, T)})
+    print(f"\n== {case.name}: cup stand-ins, torques 0, T/2, T (T = {T:g} N m)")
+    for label, update in variants:
+        cc = cfg.contact.model_copy(update={**update, "torques_nm": (0.0, T / 2, T)})
         t0 = time.perf_counter()
         r = solve_ring_contact(fs_outline=g.flexspline, cs_outline=g.circular, fe_cfg=cfg.fe, contact_cfg=cc)
         s, w = r.steps[-1], r.windup
@@ -121,7 +125,7 @@ def _cup_sensitivity(cfg, case, factors) -> None:
             base = (s.tooth_force_n, root, w["slope_mesh_nm_per_rad"][-1])
         dF = np.abs(s.tooth_force_n - base[0]).max() / base[0].max()
         print(
-            f"cup x {f:6g}: K_cup {r.cup_stiffness_nm_per_rad:.4g} N m/rad, rotation {s.rotation_rad * 1e3:.4f} mrad "
+            f"{label}: K_cup {r.cup_stiffness_nm_per_rad:.4g} N m/rad, rotation {s.rotation_rad * 1e3:.4f} mrad "
             f"(mesh + rim {w['rotation_mesh_rad'][-1] * 1e3:.4f}), teeth drive {s.teeth_drive} coast {s.teeth_coast}, "
             f"peak tooth force {s.tooth_force_n.max():.1f} N, root stress max {root:.1f} MPa ({root / base[1] - 1:+.1%}), "
             f"wind-up T/2->T incl. cup {w['slope_nm_per_rad'][-1]:.4g}, mesh + rim {w['slope_mesh_nm_per_rad'][-1]:.4g} N m/rad "
@@ -129,6 +133,9 @@ def _cup_sensitivity(cfg, case, factors) -> None:
             f"({time.perf_counter() - t0:.0f} s)",
             flush=True,
         )
+        if "cup_mode_ratios" in r.extra:
+            rho = r.extra["cup_mode_ratios"]
+            print("   k_n / k_0, n = 0 ..:", " ".join(f"{v:.3g}" for v in rho), flush=True)
 
 
 def main(argv=None) -> int:
@@ -144,6 +151,13 @@ def main(argv=None) -> int:
         metavar="FACTOR",
         help="solve each case with the cup stiffness x these factors (default 1 0.1 10) instead",
     )
+    p.add_argument(
+        "--cup-modal",
+        nargs="*",
+        type=int,
+        metavar="N_MAX",
+        help="solve each case with the uniform cup and the modal cup up to these wave numbers (default 12 24) instead",
+    )
     p.add_argument("--solver", choices=("condensed", "factorize"), default="condensed")
     p.add_argument("--cs", choices=("rigid", "elastic", "both"), default="both")
     p.add_argument("--max-outer", type=int, default=8, help="re-linearisations per torque")
@@ -154,10 +168,19 @@ def main(argv=None) -> int:
     from pipeline.config import load_config
 
     cfg = load_config(a.config)
-    if a.cup_sensitivity is not None:
+    if a.cup_sensitivity is not None or a.cup_modal is not None:
+        if a.cup_modal is not None:
+            variants = [("uniform cup", {"cup_model": "uniform"})] + [
+                (f"modal cup n <= {n}", {"cup_model": "modal", "cup_modes": n})
+                for n in (a.cup_modal or (12, 24))
+            ]
+        else:
+            variants = [
+                (f"cup x {f:6g}", {"cup_stiffness_factor": f}) for f in a.cup_sensitivity or (1.0, 0.1, 10.0)
+            ]
         for case in cfg.cases:
             if not a.case or case.name in a.case:
-                _cup_sensitivity(cfg, case, a.cup_sensitivity or (1.0, 0.1, 10.0))
+                _cup_sensitivity(cfg, case, variants)
         return 0
     ok = True
     for case in cfg.cases:

@@ -40,6 +40,12 @@ class ContactConfig(BaseModel):
     cup_length_mm: float | None = Field(None, gt=0, le=1e4, description="default 0.8 x FS pitch diameter")
     cup_wall_mm: float | None = Field(None, gt=0, le=100, description="default the rim thickness")
     cup_stiffness_factor: float = Field(1.0, gt=0, le=1e4, description="multiplies the thin-tube stiffness")
+    cup_model: Literal["uniform", "modal"] = Field(
+        "uniform",
+        description="uniform: one line stiffness for every tangential bore pattern (the thin tube's twist); "
+        "modal: each wave number n <= cup_modes its own, from a 3D FE of the cup wall",
+    )
+    cup_modes: int = Field(24, ge=2, le=64, description="highest wave number of the modal cup")
     search_distance_coef: float = Field(
         0.1, gt=0, le=2, description="tooth nodes nearer the CS than this x m are candidates"
     )
@@ -68,6 +74,15 @@ class ContactConfig(BaseModel):
             raise ValueError(
                 f"circular_spline = 'elastic' needs solver = 'condensed' (got solver = {self.solver!r}): "
                 "the per-iteration factorisation handles rigid masters only"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _modal_cup_needs_condensed(self) -> ContactConfig:
+        if self.cup_model == "modal" and (self.solver != "condensed" or self.bore == "prescribed"):
+            raise ValueError(
+                f"cup_model = 'modal' needs solver = 'condensed' and a cam or radial bore (got solver = "
+                f"{self.solver!r}, bore = {self.bore!r}): its springs couple every bore node"
             )
         return self
 

@@ -132,6 +132,7 @@ class Compliance:
         self.dofs = np.zeros(0, np.int64)
         self.pos = -np.ones(self.K.shape[0], np.int64)
         self.G = np.zeros((0, 0))
+        self._low_rank = None
         dofs = np.unique(np.asarray(dofs, np.int64))
         if len(dofs) and schur and self.backend == "pardiso":
             t0 = time.perf_counter()
@@ -149,10 +150,40 @@ class Compliance:
         else:
             self.extend(dofs)
 
+    def add_low_rank(self, U: sp.spmatrix, c: np.ndarray) -> None:
+        """Make this the compliance of K + U diag(c) U^T (Woodbury), U's rows all in c.
+
+        With A = U^T K^-1 U (= U_c^T G U_c, from G) and M = (I + diag(c) A)^-1 diag(c)
+        (symmetric), (K + U C U^T)^-1 = K^-1 - K^-1 U M U^T K^-1: G takes the change at
+        once, and each later solve is K^-1 (f - U M U^T K^-1 f), two back-solves of the
+        one factorisation.  Used by the cup's modal edge stiffness (dense over the bore,
+        low rank), which would make the sparse factorisation dense.  Once only.
+        """
+        if self._low_rank is not None:
+            raise ValueError("add_low_rank: a low-rank term is already there")
+        U = sp.csr_matrix(U)
+        c = np.asarray(c, float)
+        sup = np.unique(sp.coo_matrix(U).row)
+        pos = self.pos[sup]
+        if np.any(pos < 0):
+            raise ValueError("add_low_rank: U has rows outside the condensed set")
+        Us = U[sup].toarray()
+        GU = self.G[:, pos] @ Us
+        A = Us.T @ GU[pos]
+        M = np.linalg.solve(np.eye(len(c)) + c[:, None] * A, np.diag(c))
+        M = 0.5 * (M + M.T)
+        self.G = self.G - GU @ M @ GU.T
+        self.G = 0.5 * (self.G + self.G.T)
+        self._low_rank = (U, M)
+
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """K^-1 rhs (vector or matrix), counted."""
         t0 = time.perf_counter()
         x = np.asarray(self.solve_fn(rhs))
+        low = self._low_rank
+        if low is not None:
+            U, M = low
+            x = np.asarray(self.solve_fn(rhs - U @ (M @ (U.T @ x))))
         self.back_solves += 1 if rhs.ndim == 1 else rhs.shape[1]
         self.seconds["back_solve_s"] += time.perf_counter() - t0
         return x.reshape(rhs.shape)
@@ -261,6 +292,15 @@ class BlockCompliance:
         for b, (lo, hi) in zip(self.blocks, self.bounds, strict=True):
             x[lo:hi] = b.solve(rhs[lo:hi])
         return x
+
+    def add_low_rank(self, U: sp.spmatrix, c: np.ndarray) -> None:
+        """:meth:`Compliance.add_low_rank` on the one block that holds all of U's rows."""
+        rows = np.unique(sp.coo_matrix(U).row)
+        for b, (lo, hi) in zip(self.blocks, self.bounds, strict=True):
+            if len(rows) and rows.min() >= lo and rows.max() < hi:
+                b.add_low_rank(sp.csr_matrix(U)[lo:hi], c)
+                return
+        raise ValueError("add_low_rank: U's rows span more than one block")
 
     def extend(self, dofs: np.ndarray) -> int:
         return sum(b.extend(np.asarray(dofs)[sel] - lo) for b, lo, sel in self._split(dofs))

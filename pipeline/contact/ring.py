@@ -178,6 +178,12 @@ def physics_text(cfg: ContactConfig, plane: str, b: float, w0: float) -> str:
         ""
         if cfg.bore == "prescribed"
         else "; cup: tangential bore springs (thin-tube torsion) to the output rotation about the ideal wave's tangential motion"
+        + (
+            f", each wave number n <= {cfg.cup_modes} of the bore's tangential pattern with the cup's own edge "
+            "stiffness (3D FE of the cup wall, clamped at the diaphragm, radial end free)"
+            if cfg.cup_model == "modal"
+            else ", one stiffness for every tangential pattern"
+        )
     )
     cs_text = (
         "Circular spline elastic (P2 ring held on its outer circle)"
@@ -343,6 +349,7 @@ def solve_ring_contact(
 
         g = kinematic_displacement(xb, r_m, w0, MAJOR)
         D = np.concatenate([2 * bore, 2 * bore + 1])
+        V_cup, cup_extra = None, {}
         va = np.concatenate([g[:, 0], g[:, 1]])
         vb = np.concatenate([-xb[:, 1], xb[:, 0]])  # unit ccw rotation
 
@@ -369,12 +376,35 @@ def solve_ring_contact(
             shape=(N, N),
         )
         K = (K + blk).tocsr()
-        np.add.at(f_a, idx, np.concatenate([k * ut_kin * t_b[:, 0], k * ut_kin * t_b[:, 1]]))
-        np.add.at(f_b, idx, np.concatenate([k * rb * t_b[:, 0], k * rb * t_b[:, 1]]))
+        if cfg.cup_model == "modal":
+            # the cup's own stiffness per wave number: uniform springs in K, the change to
+            # the modal ones a low-rank term on the condensed compliance (below)
+            from pipeline.contact.cup_modes import edge_stiffness_ratios, modal_correction
+
+            rho = edge_stiffness_ratios(
+                E,
+                nu,
+                r_m,
+                cfg.cup_wall_mm or geom.rim_thickness,
+                cfg.cup_length_mm or 0.8 * 2 * fs.pitch_radius_mm,
+                cfg.cup_modes,
+            )
+            V_cup, c_cup = modal_correction(th_b, w_bore, rho, spring_line_stiffness(k_cup, b, r_b))
+            cup_extra = {"cup_mode_ratios": list(rho)}
+        else:
+            V_cup, c_cup = np.zeros((len(bore), 0)), np.zeros(0)
+            cup_extra = {}
+
+        def spring_force(du):  # tangential spring force on each bore node for du [N / mm]
+            return k * du + V_cup @ (c_cup * (V_cup.T @ du))
+
+        g_a, g_b = spring_force(ut_kin), spring_force(rb)
+        np.add.at(f_a, idx, np.concatenate([g_a * t_b[:, 0], g_a * t_b[:, 1]]))
+        np.add.at(f_b, idx, np.concatenate([g_b * t_b[:, 0], g_b * t_b[:, 1]]))
 
         def torque(u, theta):  # ccw spring moment on the FS [N mm / mm]
             un = u.reshape(-1, 2)[bore]
-            return float(np.sum(k * rb * (ut_kin + rb * theta - np.sum(t_b * un, axis=1))))
+            return float(np.sum(rb * spring_force(ut_kin + rb * theta - np.sum(t_b * un, axis=1))))
 
         if cfg.bore == "radial":
             ur = w0 * np.cos(2 * (th_b - MAJOR)) + cfg.cam_interference_mm
@@ -482,6 +512,21 @@ def solve_ring_contact(
         else:  # two bodies, coupled only by the rows: each condensed and inverted on its own
             n_fs_free = int(np.count_nonzero(free[:n_fs]))
             comp = BlockCompliance(Kf, dofs0, [(0, n_fs_free), (n_fs_free, Kf.shape[0])], fe_cfg.backend)
+        if V_cup is not None and V_cup.shape[1]:
+            t_cup = time.perf_counter()
+            rows_x = np.concatenate([fpos[2 * bore], fpos[2 * bore + 1]])
+            U = sp.csr_matrix(
+                np.vstack([V_cup * t_b[:, :1], V_cup * t_b[:, 1:]]), dtype=float
+            )  # (2 n_bore, r): the tangential directions of the bore nodes
+            U = sp.csr_matrix(
+                (U.tocoo().data, (rows_x[U.tocoo().row], U.tocoo().col)), shape=(Kf.shape[0], U.shape[1])
+            )
+            comp.add_low_rank(U, c_cup)
+            logger.info(
+                "modal cup: %d modes added to the compliance in %.2f s",
+                U.shape[1],
+                time.perf_counter() - t_cup,
+            )
         ua_v, ub_v = np.zeros(N_all), np.zeros(N_all)
         ua_v[D_all], ub_v[D_all] = va_all, vb_all
         KfD = K_all[free][:, D_all]
@@ -722,12 +767,17 @@ def solve_ring_contact(
             "lcp_s": lcp_s[0],
         },
         len(tnodes),
-        ({} if cs_dev is None else {"cs_smoothing_deviation_mm": cs_dev})
-        if cs_body is None
-        else {
-            "cs_dofs": cs_body.dofs,
-            "cs_outer_radius_mm": cs_body.outer_radius_mm,
-            "cs_segments": len(cs_master.p0),
+        {
+            **cup_extra,
+            **(
+                ({} if cs_dev is None else {"cs_smoothing_deviation_mm": cs_dev})
+                if cs_body is None
+                else {
+                    "cs_dofs": cs_body.dofs,
+                    "cs_outer_radius_mm": cs_body.outer_radius_mm,
+                    "cs_segments": len(cs_master.p0),
+                }
+            ),
         },
         dropped,
     )

@@ -1,0 +1,257 @@
+"""The cup's tangential edge stiffness per wave number, from a 3D model of the cup wall.
+
+The 2D ring stands in for the cup with tangential bore springs (:mod:`pipeline.contact.cup`)
+whose line stiffness is that of a uniform twist for every tangential pattern of the bore.
+Whether a real cup resists a pattern of n waves round its open end more or less stiffly
+than a uniform twist is measured here, on the cup wall alone: a thin cylinder of mean
+radius R, wall h and length L (linear elastic, small strain), clamped at the diaphragm
+end (x = 0), its open end (x = L) given the tangential displacement
+
+    u_theta(r, theta) = V (r / R) sin(n theta)         (n = 0: u_theta = V r / R)
+
+with the radial and axial motion of the open end free (the cup adds no radial restraint
+to the rim, as in the 2D stand-in).  The edge stiffness is the amplitude of the edge's
+shear flow per unit displacement amplitude, from the strain energy W of the solution:
+
+    k_n = 2 W / (c_n R V^2)  [N / mm^2],  c_0 = 2 pi, c_n = pi (n >= 1).
+
+References it is checked against (tests/unit/test_cup_modes.py): n = 0, the tube in
+torsion, k_0 = G J / (2 pi R^3 L) with J = pi (R_o^4 - R_i^4) / 2, exact; n = 1, the
+Timoshenko cantilever tube with its end free to rotate, 1 / k_1 = pi R (L^3 / (3 E I) +
+L / (kappa G A)), I = pi R^3 h, A = 2 pi R h, kappa = 1/2; and for n >= 2 the membrane
+solution of the same problem (N_theta = 0, the end's N_x = 0), 1 / k_n = L / (G h) +
+n^2 L^3 / (3 E h R^2), which the wall's bending stiffens as n grows.
+
+Discretisation: 27-node hexahedra (quadratic geometry on the exact cylinder), one through
+the wall, ``n_theta`` round and ``n_x`` along, graded towards both ends.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import scipy.sparse as sp
+from skfem import Basis, ElementHex2, MeshHex, MeshHex2
+from skfem.models.elasticity import lame_parameters
+
+from pipeline.fe.solve import factorize
+
+
+def _cylinder_mesh(radius_mm: float, wall_mm: float, length_mm: float, n_theta: int, n_x: int, n_r: int):
+    """Periodic hexahedral mesh of the tube, quadratic nodes placed on the exact cylinder."""
+    s = np.linspace(0.0, 1.0, n_x + 1)
+    xs = length_mm * (0.5 - 0.5 * np.cos(np.pi * s))  # graded towards both ends
+    rs = np.linspace(radius_mm - wall_mm / 2, radius_mm + wall_mm / 2, n_r + 1)
+    it, ir, ix = np.meshgrid(np.arange(n_theta), np.arange(n_r + 1), np.arange(n_x + 1), indexing="ij")
+
+    def node(a, b, c):
+        return (np.mod(a, n_theta) * (n_r + 1) + b) * (n_x + 1) + c
+
+    th = 2 * np.pi * it.ravel() / n_theta
+    p = np.vstack([rs[ir.ravel()] * np.cos(th), rs[ir.ravel()] * np.sin(th), xs[ix.ravel()]])
+    a, b, c = np.meshgrid(np.arange(n_theta), np.arange(n_r), np.arange(n_x), indexing="ij")
+    a, b, c = a.ravel(), b.ravel(), c.ravel()
+    # skfem's hexahedron vertex order (MeshHex.init_tensor) in (r, theta, x), a right-handed frame
+    offsets = ((0, 0, 0), (0, 1, 0), (1, 0, 0), (0, 0, 1), (1, 1, 0), (0, 1, 1), (1, 0, 1), (1, 1, 1))
+    t = np.vstack([node(a + dt, b + dr, c + dx) for dr, dt, dx in offsets])
+    m1 = MeshHex(p, t, sort_t=False)
+    m2 = MeshHex2.from_mesh(m1)
+    d = m2.doflocs.copy()
+    # from_mesh puts the mid nodes on the facets; move each on to its radius
+    # (the mean of its element's vertex radii in r) at its angle
+    r_now = np.hypot(d[0], d[1])
+    phi = np.arctan2(d[1], d[0])
+    step = 2 * np.pi / n_theta
+    half = np.abs(np.mod(phi / (step / 2) + 0.5, 2.0) - 0.5) > 0.25  # odd half-steps
+    r_new = np.where(half, r_now / np.cos(step / 2), r_now)
+    # face/centre nodes of a radial-circumferential face lie half-way in r too: r_now already
+    # averages the two radii before the chord factor, so dividing restores the arc
+    d[0], d[1] = r_new * np.cos(phi), r_new * np.sin(phi)
+    return MeshHex2(d, m2.t, sort_t=False)
+
+
+def _elasticity_blocks(basis: Basis, E_mpa: float, nu: float) -> sp.csr_matrix:
+    """Isotropic stiffness of a scalar basis's three displacement components, block-ordered.
+
+    The unknowns are (u_x on every node, u_y, u_z).  With A_ab = int d_a phi_j d_b phi_i
+    (row i the test function, column j the trial function), the block of test component i
+    and trial component k of lambda div u div v + 2 mu eps(u) : eps(v) is
+    lambda A_ki + mu delta_ik sum_j A_jj + mu A_ik.  This is skfem's ``linear_elasticity``
+    assembled with one einsum instead of 81 x 81 kernel calls (the same matrix:
+    tests/unit/test_cup_modes.py).
+    """
+    lam, mu = lame_parameters(E_mpa, nu)
+    G = np.array([basis.basis[i][0].grad for i in range(basis.Nbfun)])  # (nb, 3, nel, nq)
+    dx = basis.dx  # (nel, nq)
+    dofs = basis.element_dofs  # (nb, nel)
+    n = basis.N
+    rows = np.broadcast_to(dofs[:, None, :], (basis.Nbfun, basis.Nbfun, dofs.shape[1])).ravel()
+    cols = np.broadcast_to(dofs[None, :, :], (basis.Nbfun, basis.Nbfun, dofs.shape[1])).ravel()
+    A = [[None] * 3 for _ in range(3)]
+    for a in range(3):
+        for b in range(3):
+            local = np.einsum("jeq,ieq,eq->ije", G[:, a], G[:, b], dx)
+            A[a][b] = sp.coo_matrix((local.ravel(), (rows, cols)), shape=(n, n)).tocsr()
+    trace = A[0][0] + A[1][1] + A[2][2]
+    blocks = [
+        [lam * A[k][i] + mu * A[i][k] + (mu * trace if i == k else 0 * trace) for k in range(3)]
+        for i in range(3)
+    ]
+    return sp.bmat(blocks, format="csr")
+
+
+def cup_edge_stiffness(
+    *,
+    E_mpa: float,
+    nu: float,
+    radius_mm: float,
+    wall_mm: float,
+    length_mm: float,
+    waves: tuple[int, ...] | np.ndarray,
+    n_theta: int = 96,
+    n_x: int = 40,
+    n_r: int = 1,
+    radial_end: str = "free",
+) -> np.ndarray:
+    """Tangential edge stiffness k_n [N/mm^2] of the open end of a clamped cylinder, per wave number.
+
+    Parameters
+    ----------
+    E_mpa, nu : float
+        Young's modulus [MPa] and Poisson's ratio [-].
+    radius_mm, wall_mm, length_mm : float
+        Mean radius R, wall thickness h and length L of the cup wall [mm].
+    waves : sequence of int
+        Wave numbers n >= 0 of the imposed tangential pattern.
+    n_theta, n_x, n_r : int
+        Elements round, along and through the wall.
+    radial_end : {"free", "held"}
+        Whether the open end moves radially freely (the 2D stand-in's assumption: the rim,
+        not the cup, sets the radial shape) or is held radially (an upper bound: the cam
+        holding the rim round in every direction).
+
+    Returns
+    -------
+    ndarray, shape (len(waves),)
+        k_n: edge shear-flow amplitude per unit tangential displacement amplitude [N/mm^2].
+    """
+    mesh = _cylinder_mesh(radius_mm, wall_mm, length_mm, n_theta, n_x, n_r)
+    basis = Basis(mesh, ElementHex2())
+    K = _elasticity_blocks(basis, E_mpa, nu)
+    n_node = basis.N
+    loc = basis.doflocs
+    tol = 1e-9 * length_mm
+    base = np.flatnonzero(loc[2] < tol)
+    edge = np.flatnonzero(loc[2] > length_mm - tol)
+    th = np.arctan2(loc[1, edge], loc[0, edge])
+    r = np.hypot(loc[0, edge], loc[1, edge])
+    # at the open end the unknowns are (u_r, u_theta) instead of (u_x, u_y): u = T u_local
+    n_dof = 3 * n_node
+    ex, ey = edge, n_node + edge
+    others = np.setdiff1d(np.arange(n_dof), np.concatenate([ex, ey]))
+    c, s = np.cos(th), np.sin(th)
+    T = sp.coo_matrix(
+        (
+            np.concatenate([np.ones(others.size), c, -s, s, c]),
+            (np.concatenate([others, ex, ex, ey, ey]), np.concatenate([others, ex, ey, ex, ey])),
+        ),
+        shape=(n_dof, n_dof),
+    ).tocsr()
+    Kl = (T.T @ K @ T).tocsr()
+    if radial_end not in ("free", "held"):
+        raise ValueError(f"radial_end = {radial_end!r}: allowed are 'free' and 'held'")
+    fixed = [base, n_node + base, 2 * n_node + base, ey] + ([ex] if radial_end == "held" else [])
+    fixed = np.concatenate(fixed)
+    free = np.setdiff1d(np.arange(n_dof), fixed)
+    K_ff = Kl[free][:, free]
+    K_fd = Kl[free][:, ey]
+    K_dd = Kl[ey][:, ey]
+    solve = factorize(K_ff)
+    out = []
+    for n in waves:
+        v = (r / radius_mm) * (np.ones_like(th) if n == 0 else np.sin(n * th))
+        u_f = solve(-(K_fd @ v))
+        # strain energy of the solution; with u_f the minimiser, W = (v K_dd v + v K_df u_f) / 2
+        W = 0.5 * (v @ (K_dd @ v) + v @ (K_fd.T @ u_f))
+        out.append(2 * W / ((2 * np.pi if n == 0 else np.pi) * radius_mm))
+    return np.array(out)
+
+
+def membrane_edge_stiffness(
+    *, E_mpa: float, nu: float, radius_mm: float, wall_mm: float, length_mm: float, n
+):
+    """Membrane-theory k_n [N/mm^2] (N_theta = 0, free end N_x = 0); n = 1 is the Timoshenko cantilever."""
+    G = E_mpa / (2 * (1 + nu))
+    n = np.asarray(n, float)
+    return 1.0 / (length_mm / (G * wall_mm) + n**2 * length_mm**3 / (3 * E_mpa * wall_mm * radius_mm**2))
+
+
+def torsion_edge_stiffness(
+    *, E_mpa: float, nu: float, radius_mm: float, wall_mm: float, length_mm: float
+) -> float:
+    """Exact k_0 of the tube in torsion: G J / (2 pi R^3 L), J = pi (R_o^4 - R_i^4) / 2 [N/mm^2]."""
+    G = E_mpa / (2 * (1 + nu))
+    ro, ri = radius_mm + wall_mm / 2, radius_mm - wall_mm / 2
+    J = np.pi * (ro**4 - ri**4) / 2
+    return G * J / (2 * np.pi * radius_mm**3 * length_mm)
+
+
+#: elements round the cup per wave of the highest mode (quadratic hexahedra: 4 a wave keep
+#: k_24 within 0.5 % of 8 a wave, measured in the module's convergence table)
+ELEMENTS_PER_WAVE = 4
+
+
+@functools.lru_cache(maxsize=16)
+def edge_stiffness_ratios(
+    E_mpa: float, nu: float, radius_mm: float, wall_mm: float, length_mm: float, n_max: int
+) -> tuple[float, ...]:
+    """rho_n = k_n / k_0 for n = 0 .. n_max (radial end free), from :func:`cup_edge_stiffness`.
+
+    The mesh has max(48, 4 n_max) elements round, 20 along (graded to both ends) and 2
+    through the wall, which the convergence study of docs/theory.md section 10 puts within
+    1 % of finer meshes for every n <= n_max (one element through the wall is up to 3 %
+    stiff at n = 3-4).  Cached per cup (the five profiles of a
+    comparison share one).
+    """
+    n_theta = max(48, ELEMENTS_PER_WAVE * n_max)
+    k = cup_edge_stiffness(
+        E_mpa=E_mpa,
+        nu=nu,
+        radius_mm=radius_mm,
+        wall_mm=wall_mm,
+        length_mm=length_mm,
+        waves=tuple(range(n_max + 1)),
+        n_theta=n_theta,
+        n_x=20,
+        n_r=2,
+    )
+    return tuple(float(v) for v in k / k[0])
+
+
+def modal_correction(
+    theta: np.ndarray, weights_mm: np.ndarray, ratios: tuple[float, ...] | np.ndarray, k_line: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Low-rank change of the uniform bore springs into the cup's modal edge stiffness.
+
+    The uniform stand-in gives bore node j the tangential force k_line w_j du_j (w_j its
+    share of the bore length), the same line stiffness for every pattern.  The modal one
+    gives a tangential pattern du(theta) = sum_n a_n cos(n theta) + b_n sin(n theta) the
+    line force k_line sum_n rho_n (a_n cos + b_n sin); with a_n = sum_j w_j du_j cos(n
+    theta_j) / (pi r_b) it is the uniform one plus
+
+        dS = sum_{n = 1}^{n_max} (rho_n - 1) k_line / (pi r_b) (v_n v_n^T + s_n s_n^T),
+
+    v_n = w cos(n theta), s_n = w sin(n theta): returns V (n_bore, 2 n_max) and the
+    coefficients c (2 n_max,) of dS = V diag(c) V^T (tangential components).  n = 0 keeps
+    the uniform stiffness (rho_0 = 1: the thin-tube torsion the cup's twist is sized by),
+    and modes above n_max keep it too.
+    """
+    theta = np.asarray(theta, float)
+    w = np.asarray(weights_mm, float)
+    rho = np.asarray(ratios, float)
+    r_b = np.sum(w) / (2 * np.pi)
+    n = np.arange(1, len(rho))
+    V = np.hstack([w[:, None] * np.cos(np.outer(theta, n)), w[:, None] * np.sin(np.outer(theta, n))])
+    c = np.tile((rho[1:] - 1.0) * k_line / (np.pi * r_b), 2)
+    return V, c

@@ -1,0 +1,133 @@
+"""The cup's tangential edge stiffness per wave number (pipeline/contact/cup_modes.py) and the
+low-rank modal springs it puts on the ring's condensed compliance."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from skfem import Basis, ElementHex2, ElementVector, asm
+from skfem.models.elasticity import lame_parameters, linear_elasticity
+
+from pipeline.config_contact import ContactConfig
+from pipeline.contact.compliance import Compliance
+from pipeline.contact.cup_modes import (
+    _cylinder_mesh,
+    _elasticity_blocks,
+    cup_edge_stiffness,
+    membrane_edge_stiffness,
+    modal_correction,
+    torsion_edge_stiffness,
+)
+
+# the default comparison's cup: m 0.3, Z 270 (R = mid-rim radius), wall = rim 0.81 mm, L = 0.8 d
+CUP = dict(E_mpa=206000.0, nu=0.3, radius_mm=39.7, wall_mm=0.81, length_mm=64.8)
+
+
+@pytest.fixture(scope="module")
+def coarse():
+    # 32 round, 16 along, 1 through: 3 s; about 10 elements a wave for n <= 3
+    return cup_edge_stiffness(**CUP, waves=(0, 1, 2, 3), n_theta=32, n_x=16)
+
+
+def test_einsum_assembly_is_skfems_linear_elasticity():
+    # the same bilinear form assembled two ways: equal to round-off
+    mesh = _cylinder_mesh(10.0, 1.0, 5.0, 6, 2, 1)
+    vb = Basis(mesh, ElementVector(ElementHex2()))
+    lam, mu = lame_parameters(200e3, 0.3)
+    K_ref = asm(linear_elasticity(lam, mu), vb).tocsr()
+    perm = np.concatenate(vb.split_indices())
+    K = _elasticity_blocks(Basis(mesh, ElementHex2()), 200e3, 0.3)
+    diff = abs(K - K_ref[perm][:, perm]).max()
+    assert diff < 1e-10 * abs(K_ref).max()
+
+
+def test_uniform_twist_is_the_exact_tube_torsion(coarse):
+    # n = 0 is St Venant torsion of a circular tube, which quadratic hexahedra on the exact
+    # cylinder reproduce (the field is linear in r round a circle): measured 1e-6 at 48 x 20,
+    # 0.1 % allowed on this coarse mesh
+    assert coarse[0] == pytest.approx(torsion_edge_stiffness(**CUP), rel=1e-3)
+
+
+def test_one_wave_is_the_timoshenko_cantilever_tube(coarse):
+    # n = 1 bends the cup as a cantilever with its end free to rotate; the Timoshenko tube
+    # (shear coefficient 1/2) leaves out the end's shear lag: the converged FE is 2.1 % above
+    # it (96 x 40 x 1 and 96 x 40 x 3 within 0.07 % of each other), 4 % allowed here
+    k1 = membrane_edge_stiffness(**CUP, n=1)
+    assert coarse[1] / k1 - 1 == pytest.approx(0.021, abs=0.02)
+
+
+def test_two_waves_softer_than_the_twist_and_stiffening_beyond(coarse):
+    # the pattern of the converged table (docs/theory.md section 10): k_2 / k_0 = 0.562,
+    # k_3 / k_0 = 0.866 (shell bending over the membrane values 0.42 / 0.25); this coarse
+    # mesh with one element through the wall is stiff by 1.8 / 5.1 % (measured), allowed
+    # 3 / 7 %
+    rho = coarse / coarse[0]
+    assert rho[2] == pytest.approx(0.562, rel=0.03)
+    assert rho[3] == pytest.approx(0.866, rel=0.07)
+    assert rho[2] < rho[1] < 1.0 and rho[3] > rho[2]
+
+
+def test_short_cups_tend_to_the_membrane_solution():
+    # a short cup carries an n = 2 pattern by membrane shear, bending confined to the clamp's
+    # edge zone: the FE over the membrane value falls towards 1 as L / R shrinks (measured
+    # 1.059 / 1.043 / 1.015 at L = R / 4, R / 8, R / 16, the same to 0.1 % with 2 elements
+    # through the wall and twice the elements round), allowed 2 % at R / 16
+    ratio = []
+    for f in (4, 8, 16):
+        short = dict(CUP, length_mm=CUP["radius_mm"] / f)
+        k = cup_edge_stiffness(**short, waves=(2,), n_theta=24, n_x=8)[0]
+        ratio.append(k / membrane_edge_stiffness(**short, n=2))
+    assert ratio[0] > ratio[1] > ratio[2] > 1.0
+    assert ratio[2] < 1.02
+
+
+def test_modal_correction_scales_each_wave_by_its_ratio():
+    # uniformly spaced nodes: the weighted cosines are discretely orthogonal, so the uniform
+    # springs plus the correction give exactly rho_n k_line w cos(n theta) for n < N / 2
+    n_nodes, k_line = 64, 3.0
+    th = 2 * np.pi * np.arange(n_nodes) / n_nodes
+    w = np.full(n_nodes, 2 * np.pi * 10.0 / n_nodes)
+    rho = np.array([1.0, 0.7, 0.5, 2.0, 6.0])
+    V, c = modal_correction(th, w, rho, k_line)
+    for n in range(1, 5):
+        du = np.cos(n * th + 0.3)
+        f = k_line * w * du + V @ (c * (V.T @ du))
+        np.testing.assert_allclose(f, rho[n] * k_line * w * du, atol=1e-12 * k_line)
+    # modes above n_max and n = 0 keep the uniform stiffness
+    for du in (np.ones(n_nodes), np.cos(7 * th)):
+        np.testing.assert_allclose(V @ (c * (V.T @ du)), 0.0, atol=1e-12)
+
+
+def test_low_rank_compliance_is_the_inverse_of_the_updated_stiffness():
+    # Woodbury on the condensed compliance against a dense inverse of K + U C U^T, with
+    # softening (c < 0) and stiffening terms: equal to round-off
+    rng = np.random.default_rng(3)
+    n = 60
+    A = sp.random(n, n, density=0.1, random_state=4)
+    K = (A @ A.T + 5.0 * sp.eye(n)).tocsr()
+    dofs = np.arange(10, 40)
+    comp = Compliance(K, dofs, backend="superlu")
+    U = np.zeros((n, 4))
+    U[dofs] = rng.normal(size=(len(dofs), 4))
+    c = np.array([0.5, -0.05, 2.0, -0.02])
+    comp.add_low_rank(sp.csr_matrix(U), c)
+    Km = K.toarray() + U @ np.diag(c) @ U.T
+    assert np.linalg.eigvalsh(Km).min() > 0
+    inv = np.linalg.inv(Km)
+    np.testing.assert_allclose(comp.restricted(dofs), inv[np.ix_(dofs, dofs)], atol=1e-12 * np.abs(inv).max())
+    f = rng.normal(size=(n, 2))
+    np.testing.assert_allclose(comp.solve(f), inv @ f, atol=1e-10 * np.abs(inv @ f).max())
+    comp.extend(np.arange(0, 10))  # later DOFs come from the corrected back-solves
+    np.testing.assert_allclose(
+        comp.restricted(np.arange(0, 40)), inv[:40, :40], atol=1e-12 * np.abs(inv).max()
+    )
+    with pytest.raises(ValueError, match="already"):
+        comp.add_low_rank(sp.csr_matrix(U), c)
+
+
+def test_modal_cup_needs_the_condensed_solver():
+    with pytest.raises(ValueError, match="cup_model = 'modal' needs solver = 'condensed'"):
+        ContactConfig(cup_model="modal", solver="factorize")
+    with pytest.raises(ValueError, match="cup_model = 'modal'"):
+        ContactConfig(cup_model="modal", bore="prescribed")
+    with pytest.raises(ValueError, match="cup_modes"):
+        ContactConfig(cup_modes=1)
