@@ -412,6 +412,8 @@ def contact_context(run) -> dict:
         "contact_stage_note": first.stage_note,
         "contact_kinematic_text": KINEMATIC_TEXT,
         "contact_leaves_out": first.windup_leaves_out,
+        "contact_cup_modal": cfg.get("cup_model", "uniform") == "modal",
+        "contact_cup_modes": cfg.get("cup_modes", 24),
         "t_contact": comparison_table(run, recs),
         "t_contact_steps": steps_table(recs),
         "t_contact_windup": windup_table(recs),

@@ -146,6 +146,9 @@ def test_report_contact_section_shows_the_contact_json_numbers(run_dir):
         assert num(s["max_root_stress_mpa"], ".0f") in steps
     for fid in ("fig-contact-load", "fig-contact-per-torque", "fig-contact-teeth", "fig-contact-windup"):
         assert f'id="{fid}"' in html, fid
+    # the run's cup stand-in (uniform here, the library default) is the one the report describes
+    assert "The cup stand-in decides part of these numbers" in html
+    assert "one stiffness for every tangential pattern" in summary["physics"]
 
 
 def test_contact_fatigue_follows_fixed_root_points(run_dir):

@@ -1,4 +1,4 @@
-"""Sensitivity of the contact solution to the cup stand-in (tangential bore springs).
+"""Sensitivity of the contact solution to the cup stand-in (tangential bore springs), uniform and modal.
 
 The 2D ring has no cup: the output torque reaches the bore through tangential springs
 whose line stiffness is the thin-tube torsion K_cup = G 2 pi R^3 h / L spread over the
@@ -83,3 +83,50 @@ def test_root_stress_on_the_test_pair_within_five_percent_over_a_decade_of_cup_s
         assert abs(root / root1 - 1) < 0.05, (f, root, root1)
     for r in solutions.values():  # every solve balances the torque (round-off only)
         assert abs(r.steps[-1].moments["teeth_nm"] - T_NM) < 1e-6 * T_NM
+
+
+@pytest.fixture(scope="module")
+def modal():
+    fs, cs = cc._teeth("conjugate")
+    fe_cfg = cc._fe_cfg(boundary_coef=0.5, fillet_factor=1.0)
+    geom, _, sk = cc._ring(fs, fe_cfg)
+    out = {}
+    for n_max in (8, 16):
+        cfg = ContactConfig(
+            enabled=True,
+            bore="radial",
+            roi_teeth=1,
+            coarse_factor=1.0,
+            torques_nm=(0.0, T_NM / 2, T_NM),
+            cup_model="modal",
+            cup_modes=n_max,
+        )
+        out[n_max] = solve_ring_contact(
+            fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=(geom, sk)
+        )
+    return out
+
+
+def test_modal_cup_balances_and_converges_in_its_wave_numbers(modal, solutions):
+    # The modal cup's spring moment (its own operator) balances the tooth moment to round-off
+    # (measured 8e-13) at every torque: the forces the Woodbury-corrected compliance acts with are the ones
+    # the torque is taken from.  Modes above 8 change nothing that matters on this pair:
+    # n <= 8 and n <= 16 agree on every tooth force to 0.1 % of the peak and the root stress
+    # to 0.01 % (measured 0.03 % and 2e-6).
+    for r in modal.values():
+        for s in r.steps[1:]:  # at no load nothing touches: the moments are round-off alone
+            assert s.moments["residual_rel"] < 1e-9
+        assert abs(r.steps[-1].moments["teeth_nm"] - T_NM) < 1e-6 * T_NM
+    a, b = modal[8].steps[-1], modal[16].steps[-1]
+    assert np.abs(a.tooth_force_n - b.tooth_force_n).max() < 1e-3 * b.tooth_force_n.max()
+    assert abs(np.nanmax(a.root_stress_mpa) / np.nanmax(b.root_stress_mpa) - 1) < 1e-4
+    # against the uniform cup: k_1 / k_0 = 0.87 and k_n / k_0 = 2.3-20 for n = 2 ... 8 on this
+    # cup (L = 1.6 R); root stress -0.5 %, peak tooth force -0.9 %, the smallest tooth's
+    # force 42 -> 54 N, mesh + rim slope +2.9 % (measured); within the x 0.1 ... x 10 band
+    # of the uniform stand-in (test above)
+    u = solutions[1.0].steps[-1]
+    root_u, root_m = np.nanmax(u.root_stress_mpa), np.nanmax(b.root_stress_mpa)
+    assert abs(root_m / root_u - 1) < 0.05
+    lo = min(np.nanmax(solutions[f].steps[-1].root_stress_mpa) for f in (0.1, 1.0, 10.0))
+    hi = max(np.nanmax(solutions[f].steps[-1].root_stress_mpa) for f in (0.1, 1.0, 10.0))
+    assert lo * (1 - 1e-3) <= root_m <= hi * (1 + 1e-3)
