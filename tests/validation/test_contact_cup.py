@@ -130,3 +130,30 @@ def test_modal_cup_balances_and_converges_in_its_wave_numbers(modal, solutions):
     lo = min(np.nanmax(solutions[f].steps[-1].root_stress_mpa) for f in (0.1, 1.0, 10.0))
     hi = max(np.nanmax(solutions[f].steps[-1].root_stress_mpa) for f in (0.1, 1.0, 10.0))
     assert lo * (1 - 1e-3) <= root_m <= hi * (1 + 1e-3)
+
+
+def test_modal_cup_with_the_elastic_circular_spline_balances(modal):
+    # the low-rank cup term goes to the flexspline's block of the two-body compliance: the
+    # spring moment balances the tooth moment and the CS support balances the tooth forces on
+    # it, to round-off (measured 1e-12 / 6e-14); the root stress stays within 1 % of the
+    # rigid-CS modal solve's on this pair (measured 0.008 %: 10 414.5 / 10 415.3 MPa)
+    fs, cs = cc._teeth("conjugate")
+    fe_cfg = cc._fe_cfg(boundary_coef=0.5, fillet_factor=1.0)
+    geom, _, sk = cc._ring(fs, fe_cfg)
+    cfg = ContactConfig(
+        enabled=True,
+        bore="radial",
+        roi_teeth=1,
+        coarse_factor=1.0,
+        torques_nm=(0.0, T_NM / 2, T_NM),
+        cup_model="modal",
+        cup_modes=8,
+        circular_spline="elastic",
+    )
+    r = solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=(geom, sk))
+    for s in r.steps[1:]:
+        assert s.moments["residual_rel"] < 1e-9
+        assert s.cs_reaction["moment_residual_rel"] < 1e-9
+    assert abs(r.steps[-1].moments["teeth_nm"] - T_NM) < 1e-6 * T_NM
+    rigid = np.nanmax(modal[8].steps[-1].root_stress_mpa)
+    assert abs(np.nanmax(r.steps[-1].root_stress_mpa) / rigid - 1) < 0.01
