@@ -78,7 +78,7 @@ def _elasticity_blocks(basis: Basis, E_mpa: float, nu: float) -> sp.csr_matrix:
     (row i the test function, column j the trial function), the block of test component i
     and trial component k of lambda div u div v + 2 mu eps(u) : eps(v) is
     lambda A_ki + mu delta_ik sum_j A_jj + mu A_ik.  This is skfem's ``linear_elasticity``
-    assembled with one einsum instead of 81 x 81 kernel calls (the same matrix:
+    assembled with batched matrix products instead of 81 x 81 kernel calls (the same matrix:
     tests/unit/test_cup_modes.py).
     """
     lam, mu = lame_parameters(E_mpa, nu)
@@ -88,11 +88,13 @@ def _elasticity_blocks(basis: Basis, E_mpa: float, nu: float) -> sp.csr_matrix:
     n = basis.N
     rows = np.broadcast_to(dofs[:, None, :], (basis.Nbfun, basis.Nbfun, dofs.shape[1])).ravel()
     cols = np.broadcast_to(dofs[None, :, :], (basis.Nbfun, basis.Nbfun, dofs.shape[1])).ravel()
+    Gt = np.ascontiguousarray(G.transpose(1, 2, 0, 3))  # (3, nel, nb, nq)
     A = [[None] * 3 for _ in range(3)]
     for a in range(3):
         for b in range(3):
-            local = np.einsum("jeq,ieq,eq->ije", G[:, a], G[:, b], dx)
-            A[a][b] = sp.coo_matrix((local.ravel(), (rows, cols)), shape=(n, n)).tocsr()
+            # local[e, i, j] = sum_q G_b[e, i, q] dx[e, q] G_a[e, j, q]: batched BLAS products
+            local = np.matmul(Gt[b] * dx[:, None, :], Gt[a].transpose(0, 2, 1))
+            A[a][b] = sp.coo_matrix((local.transpose(1, 2, 0).ravel(), (rows, cols)), shape=(n, n)).tocsr()
     trace = A[0][0] + A[1][1] + A[2][2]
     blocks = [
         [lam * A[k][i] + mu * A[i][k] + (mu * trace if i == k else 0 * trace) for k in range(3)]
@@ -168,14 +170,12 @@ def cup_edge_stiffness(
     K_fd = Kl[free][:, ey]
     K_dd = Kl[ey][:, ey]
     solve = factorize(K_ff)
-    out = []
-    for n in waves:
-        v = (r / radius_mm) * (np.ones_like(th) if n == 0 else np.sin(n * th))
-        u_f = solve(-(K_fd @ v))
-        # strain energy of the solution; with u_f the minimiser, W = (v K_dd v + v K_df u_f) / 2
-        W = 0.5 * (v @ (K_dd @ v) + v @ (K_fd.T @ u_f))
-        out.append(2 * W / ((2 * np.pi if n == 0 else np.pi) * radius_mm))
-    return np.array(out)
+    waves = np.asarray(waves, int)
+    V = (r / radius_mm)[:, None] * np.where(waves == 0, 1.0, np.sin(np.outer(th, waves)))  # (n_edge, n_waves)
+    U_f = np.asarray(solve(-(K_fd @ V))).reshape(-1, len(waves))  # every pattern in one multi-RHS solve
+    # strain energy of each solution; with u_f the minimiser, W = (v K_dd v + v K_df u_f) / 2
+    W = 0.5 * (np.sum(V * (K_dd @ V), axis=0) + np.sum(V * (K_fd.T @ U_f), axis=0))
+    return 2 * W / (np.where(waves == 0, 2 * np.pi, np.pi) * radius_mm)
 
 
 def membrane_edge_stiffness(
