@@ -2,7 +2,7 @@
 
 Run: python benchmarks/bench_contact.py [CONFIG] [--case NAME ...] [--coarse F] [--roi N]
          [--solver condensed|factorize] [--cs rigid|elastic|both] [--no-kinematic] [--max-outer N] [--cup-sensitivity [F ...]]
-         [--cup-modal [N_MAX ...]]
+         [--cup-modal [N_MAX ...] [--cup-held]]
 Per case and circular-spline model (rigid, elastic): ring DOFs, tooth candidates,
 condensed DOFs, factorisations and back-solve right-hand sides, seconds by part (mesh,
 assemble, factorise, condense, back-solves, LCP, recovery), CPU time and load; per torque (0, T/2, T, 2T with T = fe.torque_nm): teeth
@@ -12,7 +12,8 @@ them the kinematic model (today's ring with the sine share): its largest root st
 ``--cup-sensitivity [F ...]`` instead solves each chosen case at its config's contact settings
 with the cup stand-in's stiffness x 1, 0.1 and 10 (or the factors given) at 0, T/2 and T;
 ``--cup-modal [N ...]`` with the uniform cup and the modal cup (each wave number up to N its
-own edge stiffness from the 3D cup-wall FE; default N = 12 and 24).
+own edge stiffness from the 3D cup-wall FE; default N = 12 and 24), with ``--cup-held`` also the
+modal cup whose open end is held round (the upper side of the cup's edge stiffness).
 Exit status 1 if any moment balance is off by more than 1e-6 (relative), or, for the
 elastic CS, its support reaction does not balance the tooth forces on it to 1e-6.
 """
@@ -158,6 +159,9 @@ def main(argv=None) -> int:
         metavar="N_MAX",
         help="solve each case with the uniform cup and the modal cup up to these wave numbers (default 12 24) instead",
     )
+    p.add_argument(
+        "--cup-held", action="store_true", help="with --cup-modal: also the modal cup with its end held round"
+    )
     p.add_argument("--solver", choices=("condensed", "factorize"), default="condensed")
     p.add_argument("--cs", choices=("rigid", "elastic", "both"), default="both")
     p.add_argument("--max-outer", type=int, default=8, help="re-linearisations per torque")
@@ -174,6 +178,14 @@ def main(argv=None) -> int:
                 (f"modal cup n <= {n}", {"cup_model": "modal", "cup_modes": n})
                 for n in (a.cup_modal or (12, 24))
             ]
+            if a.cup_held:
+                n = (a.cup_modal or (12, 24))[-1]
+                variants.append(
+                    (
+                        f"modal cup n <= {n}, end held",
+                        {"cup_model": "modal", "cup_modes": n, "cup_end": "held"},
+                    )
+                )
         else:
             variants = [
                 (f"cup x {f:6g}", {"cup_stiffness_factor": f}) for f in a.cup_sensitivity or (1.0, 0.1, 10.0)

@@ -46,6 +46,10 @@ class ContactConfig(BaseModel):
         "modal: each wave number n <= cup_modes its own, from a 3D FE of the cup wall",
     )
     cup_modes: int = Field(24, ge=2, le=64, description="highest wave number of the modal cup")
+    cup_end: Literal["free", "held"] = Field(
+        "free",
+        description="modal cup: its open end free to move radially (the rim sets its shape) or held round (an upper bound)",
+    )
     search_distance_coef: float = Field(
         0.1, gt=0, le=2, description="tooth nodes nearer the CS than this x m are candidates"
     )

@@ -204,9 +204,15 @@ ELEMENTS_PER_WAVE = 4
 
 @functools.lru_cache(maxsize=16)
 def edge_stiffness_ratios(
-    E_mpa: float, nu: float, radius_mm: float, wall_mm: float, length_mm: float, n_max: int
+    E_mpa: float,
+    nu: float,
+    radius_mm: float,
+    wall_mm: float,
+    length_mm: float,
+    n_max: int,
+    radial_end: str = "free",
 ) -> tuple[float, ...]:
-    """rho_n = k_n / k_0 for n = 0 .. n_max (radial end free), from :func:`cup_edge_stiffness`.
+    """rho_n = k_n / k_0 for n = 0 .. n_max, from :func:`cup_edge_stiffness`.
 
     The mesh has max(48, 4 n_max) elements round, 20 along (graded to both ends) and 2
     through the wall, which the convergence study of docs/theory.md section 10 puts within
@@ -225,6 +231,7 @@ def edge_stiffness_ratios(
         n_theta=n_theta,
         n_x=20,
         n_r=2,
+        radial_end=radial_end,
     )
     return tuple(float(v) for v in k / k[0])
 

@@ -180,7 +180,7 @@ def physics_text(cfg: ContactConfig, plane: str, b: float, w0: float) -> str:
         else "; cup: tangential bore springs (thin-tube torsion) to the output rotation about the ideal wave's tangential motion"
         + (
             f", each wave number n <= {cfg.cup_modes} of the bore's tangential pattern with the cup's own edge "
-            "stiffness (3D FE of the cup wall, clamped at the diaphragm, radial end free)"
+            f"stiffness (3D FE of the cup wall, clamped at the diaphragm, radial end {cfg.cup_end})"
             if cfg.cup_model == "modal"
             else ", one stiffness for every tangential pattern"
         )
@@ -388,6 +388,7 @@ def solve_ring_contact(
                 cfg.cup_wall_mm or geom.rim_thickness,
                 cfg.cup_length_mm or 0.8 * 2 * fs.pitch_radius_mm,
                 cfg.cup_modes,
+                cfg.cup_end,
             )
             V_cup, c_cup = modal_correction(th_b, w_bore, rho, spring_line_stiffness(k_cup, b, r_b))
             cup_extra = {"cup_mode_ratios": list(rho)}

@@ -131,3 +131,14 @@ def test_modal_cup_needs_the_condensed_solver():
         ContactConfig(cup_model="modal", bore="prescribed")
     with pytest.raises(ValueError, match="cup_modes"):
         ContactConfig(cup_modes=1)
+
+
+def test_held_end_bounds_the_free_end_from_above(coarse):
+    # holding the open end round removes admissible fields for the same prescribed tangential
+    # data, so its minimum strain energy (its k_n) can only be larger; in pure torsion the tube
+    # has no radial motion anyway (n = 0 the same to round-off)
+    held = cup_edge_stiffness(**CUP, waves=(0, 1, 2, 3), n_theta=32, n_x=16, radial_end="held")
+    assert held[0] == pytest.approx(coarse[0], rel=1e-9)
+    assert np.all(held[1:] >= coarse[1:])
+    with pytest.raises(ValueError, match="radial_end"):
+        cup_edge_stiffness(**CUP, waves=(0,), n_theta=8, n_x=2, radial_end="clamped")
