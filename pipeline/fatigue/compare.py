@@ -23,6 +23,18 @@ OUTLINE_ACCURACY_PER_MODULE = 1e-4
 #: their discretisation errors (the two CTCs of the default comparison differ by 0.04 %).
 WINDUP_METHOD_REL = 0.01
 
+#: Relative uncertainty of a wind-up stiffness from the cup stand-in, as it moves one
+#: profile against another: ``bench_contact.py configs/compare.toml --cup-modal 24
+#: --cup-held`` (docs/theory.md section 10) solved the five default profiles with the modal
+#: cup's open end free and held round, the two sides of the cup's edge stiffness.  The held
+#: end raises every mesh + rim wind-up stiffness by 19-30 %, a shift common to all profiles
+#: that does not reorder them; among the four profiles within 4 % of each other the ratio
+#: held / free spans 1.192-1.225, and their order changed between the two.  Half that
+#: differential spread, 1.7 %, is each value's share: two profiles closer than the cup
+#: model can tell apart are not ranked.  (The root-stress order was the same under every
+#: cup stand-in tried, uniform x 0.1 / 1 / 10 and modal free / held: no such term there.)
+WINDUP_CUP_REL = 0.017
+
 #: (quantity label, value column, error column or None, better)
 QUANTITIES = (
     ("root stress, combined [MPa]", "combined_max_tension_mpa", "combined_max_tension_error_mpa", "lower"),
@@ -42,7 +54,8 @@ QUANTITIES = (
 #: discretisation error at the same element sizes; the stiffness's combines (root sum of
 #: squares) the central tooth stiffness's relative Richardson error applied to the wind-up
 #: value (same mesh rules: discretisation) with :data:`WINDUP_METHOD_REL` (the contact
-#: method itself); neither covers the cup stand-in or the rigid CS.
+#: method itself) and, for the stiffness, :data:`WINDUP_CUP_REL` (the cup stand-in); the
+#: rigid CS is not covered (docs/theory.md section 10: it moves the profiles alike).
 CONTACT_QUANTITIES = (
     (
         "root stress from contact, rated torque [MPa]",
@@ -76,7 +89,7 @@ def _value(row: dict, key: str | None):
         kw = row.get("contact_windup_mesh_rim_stiffness_n_m_per_rad")
         if not k or ek is None or kw is None:
             return None
-        return abs(kw) * float(np.hypot(ek / k, WINDUP_METHOD_REL))
+        return abs(kw) * float(np.sqrt((ek / k) ** 2 + WINDUP_METHOD_REL**2 + WINDUP_CUP_REL**2))
     if key == "backlash_error_um":
         m = row.get("module_mm")
         return None if m is None else 2 * OUTLINE_ACCURACY_PER_MODULE * m * 1e3
