@@ -334,16 +334,9 @@ def solve_ring_contact(
     D = np.zeros(0, np.int64)
     va = vb = np.zeros(0)
     equal = None
-    k_cup = (
-        cup_torsional_stiffness(
-            E,
-            nu,
-            r_m,
-            cfg.cup_wall_mm or geom.rim_thickness,
-            cfg.cup_length_mm or 0.8 * 2 * fs.pitch_radius_mm,
-        )
-        * cfg.cup_stiffness_factor
-    )
+    cup_wall = cfg.cup_wall_mm or geom.rim_thickness
+    cup_length = cfg.cup_length_mm or 0.8 * 2 * fs.pitch_radius_mm
+    k_cup = cup_torsional_stiffness(E, nu, r_m, cup_wall, cup_length) * cfg.cup_stiffness_factor
     if cfg.bore == "prescribed":
         from pipeline.fe.flexspline import kinematic_displacement
 
@@ -359,7 +352,8 @@ def solve_ring_contact(
     else:
         from pipeline.fe.flexspline import kinematic_displacement
 
-        k = spring_line_stiffness(k_cup, b, r_b) * w_bore
+        k_line = spring_line_stiffness(k_cup, b, r_b)
+        k = k_line * w_bore
         ut_kin = np.sum(kinematic_displacement(xb, r_m, w0, MAJOR) * t_b, axis=1)
         idx = np.concatenate([2 * bore, 2 * bore + 1])
         tt = np.concatenate([t_b[:, 0], t_b[:, 1]])
@@ -381,16 +375,8 @@ def solve_ring_contact(
             # the modal ones a low-rank term on the condensed compliance (below)
             from pipeline.contact.cup_modes import edge_stiffness_ratios, modal_correction
 
-            rho = edge_stiffness_ratios(
-                E,
-                nu,
-                r_m,
-                cfg.cup_wall_mm or geom.rim_thickness,
-                cfg.cup_length_mm or 0.8 * 2 * fs.pitch_radius_mm,
-                cfg.cup_modes,
-                cfg.cup_end,
-            )
-            V_cup, c_cup = modal_correction(th_b, w_bore, rho, spring_line_stiffness(k_cup, b, r_b))
+            rho = edge_stiffness_ratios(E, nu, r_m, cup_wall, cup_length, cfg.cup_modes, cfg.cup_end)
+            V_cup, c_cup = modal_correction(th_b, w_bore, rho, k_line)
             cup_extra = {"cup_mode_ratios": list(rho)}
         else:
             V_cup, c_cup = np.zeros((len(bore), 0)), np.zeros(0)
@@ -515,13 +501,10 @@ def solve_ring_contact(
             comp = BlockCompliance(Kf, dofs0, [(0, n_fs_free), (n_fs_free, Kf.shape[0])], fe_cfg.backend)
         if V_cup is not None and V_cup.shape[1]:
             t_cup = time.perf_counter()
+            # (free DOFs, r): each mode's weighted pattern along the bore nodes' tangents
+            U = sp.coo_matrix(np.vstack([V_cup * t_b[:, :1], V_cup * t_b[:, 1:]]))
             rows_x = np.concatenate([fpos[2 * bore], fpos[2 * bore + 1]])
-            U = sp.csr_matrix(
-                np.vstack([V_cup * t_b[:, :1], V_cup * t_b[:, 1:]]), dtype=float
-            )  # (2 n_bore, r): the tangential directions of the bore nodes
-            U = sp.csr_matrix(
-                (U.tocoo().data, (rows_x[U.tocoo().row], U.tocoo().col)), shape=(Kf.shape[0], U.shape[1])
-            )
+            U = sp.csr_matrix((U.data, (rows_x[U.row], U.col)), shape=(Kf.shape[0], U.shape[1]))
             comp.add_low_rank(U, c_cup)
             logger.info(
                 "modal cup: %d modes added to the compliance in %.2f s",

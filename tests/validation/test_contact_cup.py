@@ -23,24 +23,31 @@ T_NM = 40.0
 
 
 @pytest.fixture(scope="module")
-def solutions():
+def pair():
+    """The Z 40 clash-free pair and its ring mesh, meshed once for every solve here."""
     fs, cs = cc._teeth("conjugate")
     fe_cfg = cc._fe_cfg(boundary_coef=0.5, fillet_factor=1.0)
     geom, _, sk = cc._ring(fs, fe_cfg)
-    out = {}
-    for f in FACTORS:
-        cfg = ContactConfig(
-            enabled=True,
-            bore="radial",
-            roi_teeth=1,
-            coarse_factor=1.0,
-            torques_nm=(0.0, T_NM / 2, T_NM),
-            cup_stiffness_factor=f,
-        )
-        out[f] = solve_ring_contact(
-            fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=(geom, sk)
-        )
-    return out
+    return fs, cs, fe_cfg, (geom, sk)
+
+
+def _solve(pair, **contact):
+    """The pair at 0, T/2, T (radial bore) with the given ``[contact]`` settings."""
+    fs, cs, fe_cfg, mesh = pair
+    cfg = ContactConfig(
+        enabled=True,
+        bore="radial",
+        roi_teeth=1,
+        coarse_factor=1.0,
+        torques_nm=(0.0, T_NM / 2, T_NM),
+        **contact,
+    )
+    return solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh)
+
+
+@pytest.fixture(scope="module")
+def solutions(pair):
+    return {f: _solve(pair, cup_stiffness_factor=f) for f in FACTORS}
 
 
 def _last(r):
@@ -86,25 +93,8 @@ def test_root_stress_on_the_test_pair_within_five_percent_over_a_decade_of_cup_s
 
 
 @pytest.fixture(scope="module")
-def modal():
-    fs, cs = cc._teeth("conjugate")
-    fe_cfg = cc._fe_cfg(boundary_coef=0.5, fillet_factor=1.0)
-    geom, _, sk = cc._ring(fs, fe_cfg)
-    out = {}
-    for n_max in (8, 16):
-        cfg = ContactConfig(
-            enabled=True,
-            bore="radial",
-            roi_teeth=1,
-            coarse_factor=1.0,
-            torques_nm=(0.0, T_NM / 2, T_NM),
-            cup_model="modal",
-            cup_modes=n_max,
-        )
-        out[n_max] = solve_ring_contact(
-            fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=(geom, sk)
-        )
-    return out
+def modal(pair):
+    return {n_max: _solve(pair, cup_model="modal", cup_modes=n_max) for n_max in (8, 16)}
 
 
 def test_modal_cup_balances_and_converges_in_its_wave_numbers(modal, solutions):
@@ -132,25 +122,12 @@ def test_modal_cup_balances_and_converges_in_its_wave_numbers(modal, solutions):
     assert lo * (1 - 1e-3) <= root_m <= hi * (1 + 1e-3)
 
 
-def test_modal_cup_with_the_elastic_circular_spline_balances(modal):
+def test_modal_cup_with_the_elastic_circular_spline_balances(pair, modal):
     # the low-rank cup term goes to the flexspline's block of the two-body compliance: the
     # spring moment balances the tooth moment and the CS support balances the tooth forces on
     # it, to round-off (measured 1e-12 / 6e-14); the root stress stays within 1 % of the
     # rigid-CS modal solve's on this pair (measured 0.008 %: 10 414.5 / 10 415.3 MPa)
-    fs, cs = cc._teeth("conjugate")
-    fe_cfg = cc._fe_cfg(boundary_coef=0.5, fillet_factor=1.0)
-    geom, _, sk = cc._ring(fs, fe_cfg)
-    cfg = ContactConfig(
-        enabled=True,
-        bore="radial",
-        roi_teeth=1,
-        coarse_factor=1.0,
-        torques_nm=(0.0, T_NM / 2, T_NM),
-        cup_model="modal",
-        cup_modes=8,
-        circular_spline="elastic",
-    )
-    r = solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=(geom, sk))
+    r = _solve(pair, cup_model="modal", cup_modes=8, circular_spline="elastic")
     for s in r.steps[1:]:
         assert s.moments["residual_rel"] < 1e-9
         assert s.cs_reaction["moment_residual_rel"] < 1e-9
