@@ -22,8 +22,13 @@ L / (kappa G A)), I = pi R^3 h, A = 2 pi R h, kappa = 1/2; and for n >= 2 the me
 solution of the same problem (N_theta = 0, the end's N_x = 0), 1 / k_n = L / (G h) +
 n^2 L^3 / (3 E h R^2), which the wall's bending stiffens as n grows.
 
-Discretisation: 27-node hexahedra (quadratic geometry on the exact cylinder), one through
-the wall, ``n_theta`` round and ``n_x`` along, graded towards both ends.
+Two discretisations of the same problem: :func:`cup_edge_stiffness`, 27-node hexahedra
+(quadratic geometry on the exact cylinder), ``n_theta`` round, ``n_x`` along (graded towards
+both ends) and ``n_r`` through the wall; and :func:`cup_edge_stiffness_fourier`, one 2D
+meridian model per wave number (the pattern is a single harmonic of an axisymmetric body, so
+the theta dependence is exact), which the run uses.  The two agree to 3e-4 for n <= 24 at
+192 hexahedra round on the same meridian mesh, and their difference shrinks as the
+hexahedra round do (4.7e-3 at 96); the 3D model stays as the independent check.
 """
 
 from __future__ import annotations
@@ -178,6 +183,95 @@ def cup_edge_stiffness(
     return 2 * W / (np.where(waves == 0, 2 * np.pi, np.pi) * radius_mm)
 
 
+def cup_edge_stiffness_fourier(
+    *,
+    E_mpa: float,
+    nu: float,
+    radius_mm: float,
+    wall_mm: float,
+    length_mm: float,
+    waves: tuple[int, ...] | np.ndarray,
+    n_x: int = 40,
+    n_r: int = 4,
+    radial_end: str = "free",
+) -> np.ndarray:
+    """k_n of :func:`cup_edge_stiffness` with the exact harmonic in theta: a 2D model per wave.
+
+    The cup is axisymmetric and the imposed pattern is one harmonic, so the solution is
+
+        u_r = a(r, x) cos(n theta),  u_theta = b(r, x) sin(n theta),  u_x = c(r, x) cos(n theta)
+
+    (n = 0: u_theta = b, the twist).  With it the strains are
+
+        e_rr = a_r,  e_tt = (a + n b) / r,  e_xx = c_x,  g_rx = a_x + c_r        (x cos),
+        g_rt = b_r - (b + n a) / r,  g_tx = b_x - n c / r                         (x sin),
+
+    and the strain energy is c_n / 2 times the 2D form
+    int [lambda tr(e)^2 + 2 mu (e_rr^2 + e_tt^2 + e_xx^2) + mu (g_rt^2 + g_tx^2 + g_rx^2)] r dr dx
+    (c_n = int cos^2 = int sin^2 = pi, 2 pi for n = 0), so k_n = 2 W / (c_n R V^2) is that
+    form of the solution over R V^2.  The meridian (r, x) is meshed with 9-node
+    quadrilaterals (``n_r`` through the wall, ``n_x`` along, graded towards both ends as
+    the 3D mesh); boundary data as :func:`cup_edge_stiffness` (x = 0 clamped; at x = L,
+    b = V r / R, a free or held, c free).  Exact in theta, so it is the limit of the 3D
+    model as its elements round shrink (tests/unit/test_cup_modes.py compares the two), at
+    a few hundred DOFs a wave instead of 10^5.
+    """
+    from skfem import BilinearForm, ElementQuad2, ElementVector, MeshQuad
+
+    if radial_end not in ("free", "held"):
+        raise ValueError(f"radial_end = {radial_end!r}: allowed are 'free' and 'held'")
+    lam, mu = lame_parameters(E_mpa, nu)
+    s_ = np.linspace(0.0, 1.0, n_x + 1)
+    xs = length_mm * (0.5 - 0.5 * np.cos(np.pi * s_))
+    rs = np.linspace(radius_mm - wall_mm / 2, radius_mm + wall_mm / 2, n_r + 1)
+    mesh = MeshQuad.init_tensor(rs, xs)  # coordinates (r, x)
+    basis = Basis(mesh, ElementVector(ElementQuad2(), 3))  # components (a, b, c)
+
+    def strains(u, n, r):
+        (a, b, c), (da, db, dc) = (u[0], u[1], u[2]), u.grad  # grad[i] = (d/dr, d/dx)
+        return (
+            da[0],
+            (a + n * b) / r,
+            dc[1],
+            da[1] + dc[0],
+            db[0] - (b + n * a) / r,
+            db[1] - n * c / r,
+        )
+
+    @BilinearForm
+    def form(u, v, w):
+        r = w.x[0]
+        e, f = strains(u, w.n, r), strains(v, w.n, r)
+        tr_e, tr_f = e[0] + e[1] + e[2], f[0] + f[1] + f[2]
+        normal = e[0] * f[0] + e[1] * f[1] + e[2] * f[2]
+        shear = e[3] * f[3] + e[4] * f[4] + e[5] * f[5]
+        return (lam * tr_e * tr_f + 2 * mu * normal + mu * shear) * r
+
+    loc = basis.doflocs  # (2, N): (r, x) of every DOF
+    comp = np.arange(basis.N) % 3  # ElementVector interleaves the components per node
+    tol = 1e-9 * length_mm
+    base = np.flatnonzero(loc[1] < tol)
+    end = loc[1] > length_mm - tol
+    held = np.flatnonzero(end & (comp == 1))  # b: the imposed tangential pattern
+    fixed = [base, held] + ([np.flatnonzero(end & (comp == 0))] if radial_end == "held" else [])
+    D = np.unique(np.concatenate(fixed))
+    # the form is quadratic in n: K(n) = K0 + n K1 + n^2 K2, from three assemblies
+    K0, Ka, Kb = (form.assemble(basis, n=float(n)) for n in (0, 1, 2))
+    K2 = 0.5 * (Kb - 2 * Ka + K0)
+    K1 = Ka - K0 - K2
+    x = np.zeros(basis.N)
+    x[held] = loc[0, held] / radius_mm  # V = 1
+    free = np.setdiff1d(np.arange(basis.N), D)
+    out = []
+    for n in np.asarray(waves, int):
+        K = (K0 + n * K1 + (n * n) * K2).tocsr()
+        Kf = K[free]
+        u = x.copy()
+        u[free] = factorize(Kf[:, free])(-(Kf[:, D] @ x[D]))
+        out.append(float(u @ (K @ u)) / radius_mm)
+    return np.array(out)
+
+
 def membrane_edge_stiffness(
     *, E_mpa: float, nu: float, radius_mm: float, wall_mm: float, length_mm: float, n
 ):
@@ -197,9 +291,10 @@ def torsion_edge_stiffness(
     return G * J / (2 * np.pi * radius_mm**3 * length_mm)
 
 
-#: elements round the cup per wave of the highest mode (quadratic hexahedra: 4 a wave keep
-#: k_24 within 0.5 % of 8 a wave, measured in the module's convergence table)
-ELEMENTS_PER_WAVE = 4
+#: meridian mesh of :func:`edge_stiffness_ratios` (9-node quadrilaterals along x, through the
+#: wall): every k_n / k_0, n <= 24, of the default cup within 1.7e-4 of 160 x 8 (measured;
+#: 20 x 2, the 3D model's meridian, is 1.4 % stiff at n = 4, 40 x 4 0.18 %)
+FOURIER_MESH = (60, 8)
 
 
 @functools.lru_cache(maxsize=16)
@@ -212,25 +307,22 @@ def edge_stiffness_ratios(
     n_max: int,
     radial_end: str = "free",
 ) -> tuple[float, ...]:
-    """rho_n = k_n / k_0 for n = 0 .. n_max, from :func:`cup_edge_stiffness`.
+    """rho_n = k_n / k_0 for n = 0 .. n_max, from :func:`cup_edge_stiffness_fourier`.
 
-    The mesh has max(48, 4 n_max) elements round, 20 along (graded to both ends) and 2
-    through the wall, which the convergence study of docs/theory.md section 10 puts within
-    1 % of finer meshes for every n <= n_max (one element through the wall is up to 3 %
-    stiff at n = 3-4).  Cached per cup (the five profiles of a
-    comparison share one).
+    One 2D meridian model per wave (``FOURIER_MESH``), exact in theta: about 1 s for
+    n <= 24, where the 3D model (:func:`cup_edge_stiffness`, kept as its independent check)
+    took 13 s on a mesh 1.4 % coarser in the wall.  Cached per cup.
     """
-    n_theta = max(48, ELEMENTS_PER_WAVE * n_max)
-    k = cup_edge_stiffness(
+    n_x, n_r = FOURIER_MESH
+    k = cup_edge_stiffness_fourier(
         E_mpa=E_mpa,
         nu=nu,
         radius_mm=radius_mm,
         wall_mm=wall_mm,
         length_mm=length_mm,
         waves=tuple(range(n_max + 1)),
-        n_theta=n_theta,
-        n_x=20,
-        n_r=2,
+        n_x=n_x,
+        n_r=n_r,
         radial_end=radial_end,
     )
     return tuple(float(v) for v in k / k[0])

@@ -80,8 +80,10 @@ def run_all(cfg: RunConfig, folder: Path, progress, *, with_ring: bool = True, j
     that finishes reports the stage ``done``.
 
     With ``jobs`` > 1 each worker gets cpu_count // jobs BLAS threads, so the cases'
-    direct solvers do not oversubscribe the cores; the numbers do not depend on it
-    (each case is computed exactly as in a serial run).
+    direct solvers do not oversubscribe the cores; once fewer cases than workers are
+    left, a running case takes the idle workers' cores at its next stage
+    (:func:`_rebalance_threads`).  The numbers do not depend on it beyond round-off (the
+    thread count changes the summation order; each case is computed as in a serial run).
     """
     artifacts.make_case_folders(folder, [case.name for case in cfg.cases])
     jobs = max(1, min(jobs, len(cfg.cases)))
@@ -105,8 +107,9 @@ def _run_parallel(cfg: RunConfig, folder: Path, progress, with_ring: bool, jobs:
     try:
         # spawn, not fork: gmsh, VTK and the BLAS thread pools are not fork-safe
         ctx = multiprocessing.get_context("spawn")
+        busy = ctx.Value("i", 0)  # workers inside a case (shared at spawn, so by initargs)
         pool = ProcessPoolExecutor(
-            max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+            max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(), busy)
         )
         try:
             with _sigint_ignored():  # inherited through exec: the workers never see Ctrl-C
@@ -174,8 +177,46 @@ def _stop_pool(pool) -> None:
 PARENT_POLL_S = 1.0
 
 
-def _worker_init(parent_pid: int) -> None:
-    """Worker start: die with the parent, leave Ctrl-C to the parent.
+#: The run's count of workers inside a case (a ``multiprocessing.Value`` set by
+#: :func:`_worker_init`; None outside a worker).
+_BUSY = None
+_THREADS = None  # this worker's BLAS thread count as last set
+
+
+def _rebalance_threads() -> int:
+    """BLAS / MKL threads of this worker: cpu_count // (workers inside a case), at least 1.
+
+    Called at the start of each stage of a case (through its progress hook): while every
+    worker is busy each keeps its share; when the queue has run dry and other workers idle,
+    the cases still running take their cores (the direct solvers, the dense inverse and the
+    Schur complement of contact scale to both cores here).  Returns the thread count.
+    """
+    from threadpoolctl import threadpool_limits
+
+    global _THREADS
+    n_busy = max(1, int(_BUSY.value)) if _BUSY is not None else 1
+    n = max(1, (os.cpu_count() or 1) // n_busy)
+    if n != _THREADS:
+        threadpool_limits(limits=n)  # global until the next change (no context: kept)
+        logger.info("BLAS threads: %d (%d case(s) running)", n, n_busy)
+        _THREADS = n
+    return n
+
+
+class _RebalancingProgress:
+    """A worker's progress hook: rebalances the BLAS threads, then reports the stage."""
+
+    def __init__(self, progress) -> None:
+        self.progress = progress
+
+    def __call__(self, case_name: str, stage: str) -> None:
+        _rebalance_threads()
+        self.progress(case_name, stage)
+
+
+def _worker_init(parent_pid: int, busy=None) -> None:
+    """Worker start: die with the parent, leave Ctrl-C to the parent; ``busy``: the run's
+    shared count of workers inside a case (:func:`_rebalance_threads`).
 
     On Linux the kernel sends SIGKILL when the parent dies (prctl PR_SET_PDEATHSIG);
     everywhere a daemon thread also polls the parent pid.  SIGINT is ignored: the parent
@@ -185,6 +226,8 @@ def _worker_init(parent_pid: int) -> None:
     import sys
     import threading
 
+    global _BUSY
+    _BUSY = busy
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         try:
@@ -216,4 +259,12 @@ def _worker(index: int, cfg: RunConfig, folder: str, with_ring: bool, progress) 
         handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
         root.addHandler(handler)
         root.setLevel(logging.INFO)
-    return _case_row(case, cfg, Path(folder) / case.name, progress, with_ring)
+    if _BUSY is None:
+        return _case_row(case, cfg, Path(folder) / case.name, progress, with_ring)
+    with _BUSY.get_lock():
+        _BUSY.value += 1
+    try:
+        return _case_row(case, cfg, Path(folder) / case.name, _RebalancingProgress(progress), with_ring)
+    finally:
+        with _BUSY.get_lock():
+            _BUSY.value -= 1

@@ -142,3 +142,44 @@ def test_held_end_bounds_the_free_end_from_above(coarse):
     assert np.all(held[1:] >= coarse[1:])
     with pytest.raises(ValueError, match="radial_end"):
         cup_edge_stiffness(**CUP, waves=(0,), n_theta=8, n_x=2, radial_end="clamped")
+
+
+def test_fourier_meridian_model_is_the_3d_model_exact_in_theta():
+    # the same cup, boundary data and meridian mesh (20 along, 2 through the wall): the 3D
+    # hexahedra discretise theta, the per-harmonic model has it exact, so the 3D values must
+    # approach it as the elements round shrink (measured on the default cup at 96 / 192 round,
+    # n <= 24: 4.7e-3 / 3.1e-4).  Here 16 along, one through, n <= 3 at 24 / 48 round:
+    # measured 3.3e-2 / 2.3e-3 (n = 3 the largest), 14x a halving (the energy converges as h^4)
+    from pipeline.contact.cup_modes import cup_edge_stiffness_fourier
+
+    waves = (0, 1, 2, 3)
+    kf = cup_edge_stiffness_fourier(**CUP, waves=waves, n_x=16, n_r=1)
+    d = [np.abs(cup_edge_stiffness(**CUP, waves=waves, n_theta=nt, n_x=16) / kf - 1).max() for nt in (24, 48)]
+    assert d[1] < d[0] / 8  # measured 14x: 8x allowed
+    assert d[1] < 3e-3
+
+
+def test_fourier_model_torsion_and_the_held_end_bound():
+    # n = 0 is exact tube torsion (the P2 field in r and x holds the linear-in-r twist):
+    # round-off; holding the end round can only stiffen (minimum energy over fewer fields)
+    from pipeline.contact.cup_modes import cup_edge_stiffness_fourier
+
+    free = cup_edge_stiffness_fourier(**CUP, waves=(0, 1, 2, 3, 8), n_x=20, n_r=2)
+    held = cup_edge_stiffness_fourier(**CUP, waves=(0, 1, 2, 3, 8), n_x=20, n_r=2, radial_end="held")
+    assert free[0] == pytest.approx(torsion_edge_stiffness(**CUP), rel=1e-9)
+    assert held[0] == pytest.approx(free[0], rel=1e-9)
+    assert np.all(held[1:] > free[1:])
+    with pytest.raises(ValueError, match="radial_end"):
+        cup_edge_stiffness_fourier(**CUP, waves=(0,), radial_end="clamped")
+
+
+def test_run_ratios_are_converged_and_keep_the_converged_table():
+    # edge_stiffness_ratios (the run's values, FOURIER_MESH): within 2e-4 of a twice finer
+    # meridian (160 x 8 against 60 x 8 measured 1.7e-4 at n = 4), and the converged table of
+    # docs/theory.md section 10: k_n / k_0 = 0.760, 0.562, 0.864, 1.90 at n = 1-4
+    from pipeline.contact.cup_modes import cup_edge_stiffness_fourier, edge_stiffness_ratios
+
+    rho = np.array(edge_stiffness_ratios(*CUP.values(), 4))
+    fine = cup_edge_stiffness_fourier(**CUP, waves=range(5), n_x=160, n_r=8)
+    assert np.abs(rho / (fine / fine[0]) - 1).max() < 3e-4
+    assert rho[1:] == pytest.approx([0.760, 0.562, 0.864, 1.90], rel=2e-3)
