@@ -43,7 +43,7 @@ class ContactConfig(BaseModel):
     cup_model: Literal["uniform", "modal"] = Field(
         "uniform",
         description="uniform: one line stiffness for every tangential bore pattern (the thin tube's twist); "
-        "modal: each wave number n <= cup_modes its own, from a 3D FE of the cup wall",
+        "modal: each wave number n <= cup_modes its own, from an FE model of the cup wall per wave number",
     )
     cup_modes: int = Field(24, ge=2, le=64, description="highest wave number of the modal cup")
     cup_end: Literal["free", "held"] = Field(

@@ -1,4 +1,4 @@
-"""The cup's tangential edge stiffness per wave number, from a 3D model of the cup wall.
+"""The cup's tangential edge stiffness per wave number, from finite-element models of the cup wall.
 
 The 2D ring stands in for the cup with tangential bore springs (:mod:`pipeline.contact.cup`)
 whose line stiffness is that of a uniform twist for every tangential pattern of the bore.

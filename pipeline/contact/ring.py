@@ -180,7 +180,7 @@ def physics_text(cfg: ContactConfig, plane: str, b: float, w0: float) -> str:
         else "; cup: tangential bore springs (thin-tube torsion) to the output rotation about the ideal wave's tangential motion"
         + (
             f", each wave number n <= {cfg.cup_modes} of the bore's tangential pattern with the cup's own edge "
-            f"stiffness (3D FE of the cup wall, clamped at the diaphragm, radial end {cfg.cup_end})"
+            f"stiffness (FE of the cup wall per wave number, exact round the cup, clamped at the diaphragm, radial end {cfg.cup_end})"
             if cfg.cup_model == "modal"
             else ", one stiffness for every tangential pattern"
         )
@@ -447,7 +447,10 @@ def solve_ring_contact(
             tooth = _empty_rows()
         else:
             pr = project(cs_master.moved(un), xt + un[tnodes])
-            cand = np.flatnonzero(pr.gap < search)
+            # nodes within the search distance; if none is, those within it of the nearest
+            # (a torque turns the ring until teeth touch: without rows it would be ignored)
+            gmin = float(pr.gap.min()) if len(pr.gap) else 0.0
+            cand = np.flatnonzero(pr.gap < (search if gmin < search else gmin + search))
             tooth = build_rows(locs_all, tnodes[cand], w_t[cand], cs_master, u_ref)
         if cam is None:
             return tooth, cand, 0
@@ -456,6 +459,17 @@ def solve_ring_contact(
             *(np.concatenate([getattr(camr, f), getattr(tooth, f)]) for f in ContactRows.__dataclass_fields__)
         )
         return joined, cand, len(bore)
+
+    def missed_contacts(u, cand) -> int:
+        """Tooth nodes that penetrate the CS at ``u`` but had no row (they were beyond the
+        search distance at the reference): a converged pairing must have none, whatever
+        the search distance, so the result does not depend on it."""
+        if cs_master is None:
+            return 0
+        un = u.reshape(-1, 2)
+        pr = project(cs_master.moved(un), xt + un[tnodes])
+        pen = np.flatnonzero(pr.gap < -cfg.gap_tol_mm)
+        return int(np.count_nonzero(~np.isin(pen, cand)))
 
     fpos = comp = u_a = u_b = None
     setup_s = 0.0
@@ -661,7 +675,14 @@ def solve_ring_contact(
                     and set(new_nodes) == set(act_nodes)
                     and _change_map(lam_map, lam_prev) <= cfg.force_rtol
                 ):
-                    break
+                    missed = missed_contacts(res.u, cand)
+                    if not missed:
+                        break
+                    logger.info(
+                        "torque %g N m: %d tooth nodes without a row penetrate the CS at the solution; re-searched",
+                        T,
+                        missed,
+                    )
                 changes.append(np.inf if lam_prev is None else _change_map(lam_map, lam_prev))
                 # a pairing that does not contract (a slave alternating between neighbouring
                 # master segments, or tooth pairs switching) is re-linearised about the

@@ -133,3 +133,34 @@ def test_a_torque_above_the_limit_that_fails_is_dropped_without_a_second_setup(p
         solve_ring_contact(
             fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh, drop_above_nm=5 * T_NM
         )
+
+
+def test_the_search_distance_decides_cost_not_the_result(pair_and_mesh):
+    # The search distance only picks which tooth nodes get rows (and the condensed set): with
+    # no node within it the nearest ones get rows (before, 0.002 m = 2 um, under the 5 um half
+    # backlash, left the ring with no rows at 20 N m, and the torque was silently ignored:
+    # rotation 0), and a converged pairing is checked for nodes without a row that penetrate
+    # at the solution.  So 0.02 and 0.002 m must give the default's (0.1 m) contact: tooth
+    # forces to 1e-6 of the peak, the rotation to 1e-9 (measured 3.5e-11 and 2e-12: an exact
+    # LCP on the same active set)
+    fs, cs, fe_cfg, mesh = pair_and_mesh
+    out = []
+    for coef in (0.1, 0.02, 0.002):
+        cfg = ContactConfig(
+            enabled=True,
+            bore="radial",
+            roi_teeth=1,
+            coarse_factor=1.0,
+            torques_nm=(0.0, T_NM),
+            search_distance_coef=coef,
+        )
+        out.append(
+            solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh)
+        )
+    a = out[0].steps[-1]
+    peak = a.tooth_force_n.max()
+    for r in out[1:]:
+        b = r.steps[-1]
+        assert r.timings["condensed_dofs"] < out[0].timings["condensed_dofs"]  # the cost it decides
+        assert np.abs(a.tooth_force_n - b.tooth_force_n).max() < 1e-6 * peak
+        assert b.rotation_rad == pytest.approx(a.rotation_rad, rel=1e-9)
