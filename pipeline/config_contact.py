@@ -51,7 +51,10 @@ class ContactConfig(BaseModel):
         description="modal cup: its open end free to move radially (the rim sets its shape) or held round (an upper bound)",
     )
     search_distance_coef: float = Field(
-        0.1, gt=0, le=2, description="tooth nodes nearer the CS than this x m are candidates"
+        0.04,
+        gt=0,
+        le=2,
+        description="tooth nodes nearer the CS than this x m are candidates (rows); a cost, not a result, setting",
     )
     roi_teeth: int = Field(5, ge=1, le=3000, description="fine-meshed teeth round the major axis")
     coarse_factor: float = Field(2.0, ge=1, le=8, description="element size factor of the other teeth")

@@ -234,16 +234,22 @@ def _ring_mesh(fs, fe_cfg, cfg: ContactConfig):
 # 2-3 deg every 6-10 um, read off the outline), so sigma 1.7e-4 m; segments of at most
 # 0.008 m (2.4 um, a third of the finest flank node spacing of the ring mesh) and 0.25 deg.
 CS_SMOOTH_SIGMA_COEF = 1.7e-4
-# The condensed set's tooth nodes: those the ideal wave brings within this many search
-# distances of the CS.  The set only decides what is condensed up front (the dense
-# inverse grows with its cube); a node outside it that comes within the search
-# distance is added by back-solves, so the results do not depend on it.
+# The condensed set's tooth nodes: those the ideal wave brings within
+# max(PRESET_COEF m, PRESET_FACTOR x the search distance) of the CS.  The set only decides
+# what is condensed up front (the dense inverse grows with its cube); a node outside it that
+# comes within the search distance is added by back-solves, so the results do not depend on
+# it.  The preset is kept at its old 0.2 m (2 x the old 0.1 m search) while the rows' search
+# is 0.04 m: on dca_liu2025_r0.3m of compare.toml the contact solve went from 52 to 30 s
+# (fewer rows in the LCP, 18 back-solves instead of 94), the results equal to 1e-10.
+PRESET_COEF = 0.2
 PRESET_FACTOR = 2.0
-# The elastic CS's surface nodes condensed up front: within this many search distances
-# (plus two CS segments) of those tooth nodes.  They are a block of their own in the
-# compliance (:class:`~pipeline.contact.compliance.BlockCompliance`), so their cost is
-# their own cube: on ctc_r0.38m of compare.toml 2.0 gave 9958 CS nodes, 1.0 gives 8374
-# (16 748 DOFs; the full-size elastic solve at 0 / 54 / 108 / 216 N m then took 146 s)
+# The elastic CS's surface nodes condensed up front: within max(CS_PRESET_COEF m,
+# CS_PRESET_FACTOR x the search distance) (plus two CS segments) of those tooth nodes.  They
+# are a block of their own in the compliance
+# (:class:`~pipeline.contact.compliance.BlockCompliance`), so their cost is their own cube:
+# on ctc_r0.38m of compare.toml 0.2 m gave 9958 CS nodes, 0.1 m gives 8374 (16 748 DOFs; the
+# full-size elastic solve at 0 / 54 / 108 / 216 N m then took 146 s)
+CS_PRESET_COEF = 0.1
 CS_PRESET_FACTOR = 1.0
 CS_SMOOTH_STEP_COEF = 0.008
 
@@ -492,12 +498,12 @@ def solve_ring_contact(
 
             x_kin = xt + kinematic_displacement(xt, r_m, w0, MAJOR)
             pr0 = project(cs_master, x_kin)
-            near = pr0.gap < PRESET_FACTOR * search
+            near = pr0.gap < max(PRESET_COEF * m, PRESET_FACTOR * search)
             pre.append(tnodes[near])
             if cs_body is not None and near.any():
                 mn = np.unique(cs_master.nodes)
                 d, _ = cKDTree(x_kin[near]).query(locs_all[:, mn].T)
-                pre.append(mn[d < CS_PRESET_FACTOR * search + 2.0 * cs_body.seg_mm])
+                pre.append(mn[d < max(CS_PRESET_COEF * m, CS_PRESET_FACTOR * search) + 2.0 * cs_body.seg_mm])
         nodes0 = np.unique(np.concatenate(pre)) if pre else np.zeros(0, np.int64)
         logger.info(
             "condensed set: %d bore nodes, %d tooth nodes near the CS (of %d), %d nodes in all",
