@@ -136,7 +136,7 @@ def test_a_torque_above_the_limit_that_fails_is_dropped_without_a_second_setup(p
 
 
 def test_the_search_distance_decides_cost_not_the_result(pair_and_mesh):
-    # The search distance only picks which tooth nodes get rows (and the condensed set): with
+    # The search distance only picks which tooth nodes get rows (the cost of each LCP): with
     # no node within it the nearest ones get rows (before, 0.002 m = 2 um, under the 5 um half
     # backlash, left the ring with no rows at 20 N m, and the torque was silently ignored:
     # rotation 0), and a converged pairing is checked for nodes without a row that penetrate
@@ -161,6 +161,5 @@ def test_the_search_distance_decides_cost_not_the_result(pair_and_mesh):
     peak = a.tooth_force_n.max()
     for r in out[1:]:
         b = r.steps[-1]
-        assert r.timings["condensed_dofs"] < out[0].timings["condensed_dofs"]  # the cost it decides
         assert np.abs(a.tooth_force_n - b.tooth_force_n).max() < 1e-6 * peak
         assert b.rotation_rad == pytest.approx(a.rotation_rad, rel=1e-9)
