@@ -2,7 +2,7 @@
 
 Run: python benchmarks/bench_contact.py [CONFIG] [--case NAME ...] [--coarse F] [--roi N]
          [--solver condensed|factorize] [--cs rigid|elastic|both] [--no-kinematic] [--max-outer N] [--cup-sensitivity [F ...]]
-         [--cup-modal [N_MAX ...] [--cup-held]]
+         [--cup-modal [N_MAX ...] [--cup-held] [--cup-coupled] [--no-uniform]]
 Per case and circular-spline model (rigid, elastic): ring DOFs, tooth candidates,
 condensed DOFs, factorisations and back-solve right-hand sides, seconds by part (mesh,
 assemble, factorise, condense, back-solves, LCP, recovery), CPU time and load; per torque (0, T/2, T, 2T with T = fe.torque_nm): teeth
@@ -12,8 +12,9 @@ them the kinematic model (today's ring with the sine share): its largest root st
 ``--cup-sensitivity [F ...]`` instead solves each chosen case at its config's contact settings
 with the cup stand-in's stiffness x 1, 0.1 and 10 (or the factors given) at 0, T/2 and T;
 ``--cup-modal [N ...]`` with the uniform cup and the modal cup (each wave number up to N its
-own edge stiffness from the 3D cup-wall FE; default N = 12 and 24), with ``--cup-held`` also the
-modal cup whose open end is held round (the upper side of the cup's edge stiffness).
+own edge stiffness from the cup-wall FE; default N = 12 and 24), with ``--cup-held`` also the
+modal cup whose open end is held round (the upper side of the cup's edge stiffness), with
+``--cup-coupled`` the modal cup whose end moves radially with the bore (``--no-uniform``: no uniform cup).
 Exit status 1 if any moment balance is off by more than 1e-6 (relative), or, for the
 elastic CS, its support reaction does not balance the tooth forces on it to 1e-6.
 """
@@ -162,6 +163,12 @@ def main(argv=None) -> int:
     p.add_argument(
         "--cup-held", action="store_true", help="with --cup-modal: also the modal cup with its end held round"
     )
+    p.add_argument(
+        "--cup-coupled",
+        action="store_true",
+        help="with --cup-modal: also the modal cup whose end moves radially with the bore (cup_end = coupled)",
+    )
+    p.add_argument("--no-uniform", action="store_true", help="with --cup-modal: leave out the uniform cup")
     p.add_argument("--solver", choices=("condensed", "factorize"), default="condensed")
     p.add_argument("--cs", choices=("rigid", "elastic", "both"), default="both")
     p.add_argument("--max-outer", type=int, default=8, help="re-linearisations per torque")
@@ -174,7 +181,7 @@ def main(argv=None) -> int:
     cfg = load_config(a.config)
     if a.cup_sensitivity is not None or a.cup_modal is not None:
         if a.cup_modal is not None:
-            variants = [("uniform cup", {"cup_model": "uniform"})] + [
+            variants = ([] if a.no_uniform else [("uniform cup", {"cup_model": "uniform"})]) + [
                 (f"modal cup n <= {n}", {"cup_model": "modal", "cup_modes": n})
                 for n in (a.cup_modal or (12, 24))
             ]
@@ -184,6 +191,14 @@ def main(argv=None) -> int:
                     (
                         f"modal cup n <= {n}, end held",
                         {"cup_model": "modal", "cup_modes": n, "cup_end": "held"},
+                    )
+                )
+            if a.cup_coupled:
+                n = (a.cup_modal or (12, 24))[-1]
+                variants.append(
+                    (
+                        f"modal cup n <= {n}, end coupled",
+                        {"cup_model": "modal", "cup_modes": n, "cup_end": "coupled"},
                     )
                 )
         else:

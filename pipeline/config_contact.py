@@ -46,9 +46,10 @@ class ContactConfig(BaseModel):
         "modal: each wave number n <= cup_modes its own, from an FE model of the cup wall per wave number",
     )
     cup_modes: int = Field(24, ge=2, le=64, description="highest wave number of the modal cup")
-    cup_end: Literal["free", "held"] = Field(
+    cup_end: Literal["free", "held", "coupled"] = Field(
         "free",
-        description="modal cup: its open end free to move radially (the rim sets its shape) or held round (an upper bound)",
+        description="modal cup: its open end free to move radially (the rim sets its shape), held round (an "
+        "upper bound), or coupled (it moves radially with the bore: radial-tangential edge stiffness per wave number)",
     )
     search_distance_coef: float = Field(
         0.04,
@@ -90,6 +91,11 @@ class ContactConfig(BaseModel):
             raise ValueError(
                 f"cup_model = 'modal' needs solver = 'condensed' and a cam or radial bore (got solver = "
                 f"{self.solver!r}, bore = {self.bore!r}): its springs couple every bore node"
+            )
+        if self.cup_end == "coupled" and self.cup_model != "modal":
+            raise ValueError(
+                f"cup_end = 'coupled' needs cup_model = 'modal' (got {self.cup_model!r}): it is the modal cup's "
+                "radial-tangential edge stiffness"
             )
         return self
 

@@ -216,60 +216,81 @@ def cup_edge_stiffness_fourier(
     model as its elements round shrink (tests/unit/test_cup_modes.py compares the two), at
     a few hundred DOFs a wave instead of 10^5.
     """
-    from skfem import BilinearForm, ElementQuad2, ElementVector, MeshQuad
-
     if radial_end not in ("free", "held"):
         raise ValueError(f"radial_end = {radial_end!r}: allowed are 'free' and 'held'")
-    lam, mu = lame_parameters(E_mpa, nu)
-    s_ = np.linspace(0.0, 1.0, n_x + 1)
-    xs = length_mm * (0.5 - 0.5 * np.cos(np.pi * s_))
-    rs = np.linspace(radius_mm - wall_mm / 2, radius_mm + wall_mm / 2, n_r + 1)
-    mesh = MeshQuad.init_tensor(rs, xs)  # coordinates (r, x)
-    basis = Basis(mesh, ElementVector(ElementQuad2(), 3))  # components (a, b, c)
+    model = _Meridian(E_mpa, nu, radius_mm, wall_mm, length_mm, n_x, n_r)
+    edge = (0.0, 1.0) if radial_end == "held" else (None, 1.0)
+    return np.array([model.edge_energy(int(n), *edge) for n in np.asarray(waves, int)])
 
-    def strains(u, n, r):
-        (a, b, c), (da, db, dc) = (u[0], u[1], u[2]), u.grad  # grad[i] = (d/dr, d/dx)
-        return (
-            da[0],
-            (a + n * b) / r,
-            dc[1],
-            da[1] + dc[0],
-            db[0] - (b + n * a) / r,
-            db[1] - n * c / r,
-        )
 
-    @BilinearForm
-    def form(u, v, w):
-        r = w.x[0]
-        e, f = strains(u, w.n, r), strains(v, w.n, r)
-        tr_e, tr_f = e[0] + e[1] + e[2], f[0] + f[1] + f[2]
-        normal = e[0] * f[0] + e[1] * f[1] + e[2] * f[2]
-        shear = e[3] * f[3] + e[4] * f[4] + e[5] * f[5]
-        return (lam * tr_e * tr_f + 2 * mu * normal + mu * shear) * r
+class _Meridian:
+    """The cup wall's meridian (r, x) model of :func:`cup_edge_stiffness_fourier`, its
+    stiffness K(n) = K0 + n K1 + n^2 K2 (the form is quadratic in n) from three assemblies."""
 
-    loc = basis.doflocs  # (2, N): (r, x) of every DOF
-    comp = np.arange(basis.N) % 3  # ElementVector interleaves the components per node
-    tol = 1e-9 * length_mm
-    base = np.flatnonzero(loc[1] < tol)
-    end = loc[1] > length_mm - tol
-    held = np.flatnonzero(end & (comp == 1))  # b: the imposed tangential pattern
-    fixed = [base, held] + ([np.flatnonzero(end & (comp == 0))] if radial_end == "held" else [])
-    D = np.unique(np.concatenate(fixed))
-    # the form is quadratic in n: K(n) = K0 + n K1 + n^2 K2, from three assemblies
-    K0, Ka, Kb = (form.assemble(basis, n=float(n)) for n in (0, 1, 2))
-    K2 = 0.5 * (Kb - 2 * Ka + K0)
-    K1 = Ka - K0 - K2
-    x = np.zeros(basis.N)
-    x[held] = loc[0, held] / radius_mm  # V = 1
-    free = np.setdiff1d(np.arange(basis.N), D)
-    out = []
-    for n in np.asarray(waves, int):
-        K = (K0 + n * K1 + (n * n) * K2).tocsr()
+    def __init__(self, E_mpa, nu, radius_mm, wall_mm, length_mm, n_x, n_r) -> None:
+        from skfem import BilinearForm, ElementQuad2, ElementVector, MeshQuad
+
+        lam, mu = lame_parameters(E_mpa, nu)
+        s_ = np.linspace(0.0, 1.0, n_x + 1)
+        xs = length_mm * (0.5 - 0.5 * np.cos(np.pi * s_))
+        rs = np.linspace(radius_mm - wall_mm / 2, radius_mm + wall_mm / 2, n_r + 1)
+        basis = Basis(MeshQuad.init_tensor(rs, xs), ElementVector(ElementQuad2(), 3))  # (a, b, c)
+
+        def strains(u, n, r):
+            (a, b, c), (da, db, dc) = (u[0], u[1], u[2]), u.grad  # grad[i] = (d/dr, d/dx)
+            return (
+                da[0],
+                (a + n * b) / r,
+                dc[1],
+                da[1] + dc[0],
+                db[0] - (b + n * a) / r,
+                db[1] - n * c / r,
+            )
+
+        @BilinearForm
+        def form(u, v, w):
+            r = w.x[0]
+            e, f = strains(u, w.n, r), strains(v, w.n, r)
+            tr_e, tr_f = e[0] + e[1] + e[2], f[0] + f[1] + f[2]
+            normal = e[0] * f[0] + e[1] * f[1] + e[2] * f[2]
+            shear = e[3] * f[3] + e[4] * f[4] + e[5] * f[5]
+            return (lam * tr_e * tr_f + 2 * mu * normal + mu * shear) * r
+
+        self.R, self.N = radius_mm, basis.N
+        self.loc = basis.doflocs  # (2, N): (r, x) of every DOF
+        comp = np.arange(basis.N) % 3  # ElementVector interleaves the components per node
+        tol = 1e-9 * length_mm
+        self.base = np.flatnonzero(self.loc[1] < tol)
+        end = self.loc[1] > length_mm - tol
+        self.end_r = np.flatnonzero(end & (comp == 0))
+        self.end_t = np.flatnonzero(end & (comp == 1))
+        K0, Ka, Kb = (form.assemble(basis, n=float(n)) for n in (0, 1, 2))
+        self.K2 = 0.5 * (Kb - 2 * Ka + K0)
+        self.K1 = Ka - K0 - self.K2
+        self.K0 = K0
+
+    def edge_energy(self, n: int, v_r: float | None, v_t: float) -> float:
+        """u^T K(n) u / R of the solution with the open end's b = v_t r / R and a = v_r
+        (the same through the wall; None: a free), the rest of the end free, x = 0 clamped."""
+        D = [self.base, self.end_t] + ([self.end_r] if v_r is not None else [])
+        D = np.unique(np.concatenate(D))
+        x = np.zeros(self.N)
+        x[self.end_t] = v_t * self.loc[0, self.end_t] / self.R
+        if v_r is not None:
+            x[self.end_r] = v_r
+        free = np.setdiff1d(np.arange(self.N), D)
+        K = (self.K0 + n * self.K1 + (n * n) * self.K2).tocsr()
         Kf = K[free]
         u = x.copy()
         u[free] = factorize(Kf[:, free])(-(Kf[:, D] @ x[D]))
-        out.append(float(u @ (K @ u)) / radius_mm)
-    return np.array(out)
+        return float(u @ (K @ u)) / self.R
+
+    def edge_matrix(self, n: int) -> np.ndarray:
+        """[[k_rr, k_rt], [k_rt, k_tt]] of harmonic n for the end's (a, b) amplitudes
+        (a uniform through the wall, b = V r / R), from three solves by polarisation."""
+        k_rr, k_tt = self.edge_energy(n, 1.0, 0.0), self.edge_energy(n, 0.0, 1.0)
+        k_rt = 0.5 * (self.edge_energy(n, 1.0, 1.0) - k_rr - k_tt)
+        return np.array([[k_rr, k_rt], [k_rt, k_tt]])
 
 
 def membrane_edge_stiffness(
@@ -328,6 +349,25 @@ def edge_stiffness_ratios(
     return tuple(float(v) for v in k / k[0])
 
 
+@functools.lru_cache(maxsize=16)
+def edge_stiffness_matrices(
+    E_mpa: float, nu: float, radius_mm: float, wall_mm: float, length_mm: float, n_max: int
+) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
+    """The cup end's radial-tangential stiffness per harmonic over k_0, n = 0 .. n_max.
+
+    M_n = [[k_rr, k_rt], [k_rt, k_tt]] / k_0 (:meth:`_Meridian.edge_matrix`): the energy of
+    the end moving u_r = a cos(n theta) (the same through the wall) and u_theta = b (r / R)
+    sin(n theta) is (c_n R / 2) [a b] M_n k_0 [a b]^T.  k_tt is the held end's k_n; the
+    free end's k_n is close to k_tt - k_rt^2 / k_rr, which lets a vary through the wall
+    (tests/unit/test_cup_modes.py).  For the cup coupled to the rim (``cup_end =
+    "coupled"``), whose bore moves radially as the ring solution says.  Cached per cup.
+    """
+    model = _Meridian(E_mpa, nu, radius_mm, wall_mm, length_mm, *FOURIER_MESH)
+    mats = [model.edge_matrix(n) for n in range(n_max + 1)]
+    k0 = mats[0][1, 1]
+    return tuple(tuple(tuple(float(v) for v in row) for row in m / k0) for m in mats)
+
+
 def modal_correction(
     theta: np.ndarray, weights_mm: np.ndarray, ratios: tuple[float, ...] | np.ndarray, k_line: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -354,3 +394,35 @@ def modal_correction(
     V = np.hstack([w[:, None] * np.cos(np.outer(theta, n)), w[:, None] * np.sin(np.outer(theta, n))])
     c = np.tile((rho[1:] - 1.0) * k_line / (np.pi * r_b), 2)
     return V, c
+
+
+def coupled_correction(
+    theta: np.ndarray, weights_mm: np.ndarray, matrices, k_line: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Low-rank change of the uniform tangential bore springs into the cup coupled to the rim.
+
+    ``matrices``: :func:`edge_stiffness_matrices` (M_n = [[rho_rr, rho_rt], [rho_rt, rho_tt]],
+    n = 0 .. n_max).  The cup end moves with the bore, radially (u_r) and tangentially (u_t):
+    a pattern of n waves (u_r, u_t) = (a cos n theta, b sin n theta), or its turn (a sin,
+    -b cos), gets the line forces k_line M_n [a, b] in the same shapes.  Against the uniform
+    springs (k_line on u_t alone, every pattern) the change per n >= 1 and shape is
+    k_line (M_n - diag(0, 1)), per unit amplitude; with P the two patterns' weighted shapes
+    and Q Lambda Q^T that change, the term is (P Q) diag(Lambda k_line / (pi r_b)) (P Q)^T;
+    n = 0 adds the uniform expansion's radial stiffness (its twist keeps the uniform springs;
+    rho_rt = 0 there).  Returns W (2 n_bore, rank), rows the bore nodes' radial components
+    then their tangential ones, and c (rank,): the term is W diag(c) W^T.
+    """
+    theta = np.asarray(theta, float)
+    w = np.asarray(weights_mm, float)
+    r_b = np.sum(w) / (2 * np.pi)
+    zero = np.zeros_like(w)
+    cols, coef = [np.concatenate([w, zero])], [matrices[0][0][0] * k_line / (2 * np.pi * r_b)]
+    for n in range(1, len(matrices)):
+        dM = np.array(matrices[n], float) - np.diag([0.0, 1.0])
+        lam, Q = np.linalg.eigh(dM)
+        cn, sn = np.cos(n * theta), np.sin(n * theta)
+        for shape_r, shape_t in ((w * cn, w * sn), (w * sn, -w * cn)):
+            P = np.column_stack([np.concatenate([shape_r, zero]), np.concatenate([zero, shape_t])])
+            cols.extend((P @ Q).T)
+            coef.extend(lam * k_line / (np.pi * r_b))
+    return np.column_stack(cols), np.asarray(coef)

@@ -348,7 +348,7 @@ def solve_ring_contact(
 
         g = kinematic_displacement(xb, r_m, w0, MAJOR)
         D = np.concatenate([2 * bore, 2 * bore + 1])
-        V_cup, cup_extra = None, {}
+        W_cup, cup_extra = None, {}
         va = np.concatenate([g[:, 0], g[:, 1]])
         vb = np.concatenate([-xb[:, 1], xb[:, 0]])  # unit ccw rotation
 
@@ -381,23 +381,42 @@ def solve_ring_contact(
             # the modal ones a low-rank term on the condensed compliance (below)
             from pipeline.contact.cup_modes import edge_stiffness_ratios, modal_correction
 
-            rho = edge_stiffness_ratios(E, nu, r_m, cup_wall, cup_length, cfg.cup_modes, cfg.cup_end)
-            V_cup, c_cup = modal_correction(th_b, w_bore, rho, k_line)
-            cup_extra = {"cup_mode_ratios": list(rho)}
+            if cfg.cup_end == "coupled":
+                from pipeline.contact.cup_modes import coupled_correction, edge_stiffness_matrices
+
+                mats = edge_stiffness_matrices(E, nu, r_m, cup_wall, cup_length, cfg.cup_modes)
+                W_cup, c_cup = coupled_correction(th_b, w_bore, mats, k_line)
+                rho = [m[1][1] for m in mats]
+                cup_extra = {"cup_mode_ratios": rho, "cup_mode_matrices": [list(map(list, m)) for m in mats]}
+            else:
+                rho = edge_stiffness_ratios(E, nu, r_m, cup_wall, cup_length, cfg.cup_modes, cfg.cup_end)
+                V_t, c_cup = modal_correction(th_b, w_bore, rho, k_line)
+                W_cup = np.vstack([np.zeros_like(V_t), V_t])  # tangential components only
+                cup_extra = {"cup_mode_ratios": list(rho)}
         else:
-            V_cup, c_cup = np.zeros((len(bore), 0)), np.zeros(0)
+            W_cup, c_cup = np.zeros((2 * len(bore), 0)), np.zeros(0)
             cup_extra = {}
+        nb = len(bore)
+        ur_kin = np.sum(kinematic_displacement(xb, r_m, w0, MAJOR) * e_r, axis=1)
 
-        def spring_force(du):  # tangential spring force on each bore node for du [N / mm]
-            return k * du + V_cup @ (c_cup * (V_cup.T @ du))
+        def spring_force(dr, dt):
+            """(radial, tangential) spring force on each bore node for the bore's motion
+            (dr, dt) short of the reference (the ideal wave, turned by the output) [N / mm]:
+            the uniform tangential springs and the cup's modal term (W diag(c) W^T)."""
+            q = W_cup @ (c_cup * (W_cup.T @ np.concatenate([dr, dt])))
+            return q[:nb], k * dt + q[nb:]
 
-        g_a, g_b = spring_force(ut_kin), spring_force(rb)
-        np.add.at(f_a, idx, np.concatenate([g_a * t_b[:, 0], g_a * t_b[:, 1]]))
-        np.add.at(f_b, idx, np.concatenate([g_b * t_b[:, 0], g_b * t_b[:, 1]]))
+        def nodal(fr, ft):  # x components of every bore node, then y
+            return np.concatenate([fr * e_r[:, 0] + ft * t_b[:, 0], fr * e_r[:, 1] + ft * t_b[:, 1]])
+
+        np.add.at(f_a, idx, nodal(*spring_force(ur_kin, ut_kin)))
+        np.add.at(f_b, idx, nodal(*spring_force(np.zeros(nb), rb)))
 
         def torque(u, theta):  # ccw spring moment on the FS [N mm / mm]
             un = u.reshape(-1, 2)[bore]
-            return float(np.sum(rb * spring_force(ut_kin + rb * theta - np.sum(t_b * un, axis=1))))
+            dr = ur_kin - np.sum(e_r * un, axis=1)
+            dt = ut_kin + rb * theta - np.sum(t_b * un, axis=1)
+            return float(np.sum(rb * spring_force(dr, dt)[1]))
 
         if cfg.bore == "radial":
             ur = w0 * np.cos(2 * (th_b - MAJOR)) + cfg.cam_interference_mm
@@ -454,9 +473,13 @@ def solve_ring_contact(
         else:
             pr = project(cs_master.moved(un), xt + un[tnodes])
             # nodes within the search distance; if none is, those within it of the nearest
-            # (a torque turns the ring until teeth touch: without rows it would be ignored)
+            # (a torque turns the ring until teeth touch: without rows it would be ignored);
+            # where the reference penetrates, the search grows by the deepest penetration (the
+            # nodes move by about that much, and a short search made a deeply interfering
+            # pair's pairing converge too slowly)
             gmin = float(pr.gap.min()) if len(pr.gap) else 0.0
-            cand = np.flatnonzero(pr.gap < (search if gmin < search else gmin + search))
+            cut = gmin + search if gmin > search else search + max(0.0, -gmin)
+            cand = np.flatnonzero(pr.gap < cut)
             tooth = build_rows(locs_all, tnodes[cand], w_t[cand], cs_master, u_ref)
         if cam is None:
             return tooth, cand, 0
@@ -519,10 +542,13 @@ def solve_ring_contact(
         else:  # two bodies, coupled only by the rows: each condensed and inverted on its own
             n_fs_free = int(np.count_nonzero(free[:n_fs]))
             comp = BlockCompliance(Kf, dofs0, [(0, n_fs_free), (n_fs_free, Kf.shape[0])], fe_cfg.backend)
-        if V_cup is not None and V_cup.shape[1]:
+        if W_cup is not None and W_cup.shape[1]:
             t_cup = time.perf_counter()
-            # (free DOFs, r): each mode's weighted pattern along the bore nodes' tangents
-            U = sp.coo_matrix(np.vstack([V_cup * t_b[:, :1], V_cup * t_b[:, 1:]]))
+            # (free DOFs, r): each mode's weighted pattern along the bore nodes' normals and tangents
+            Wr, Wt = W_cup[: len(bore)], W_cup[len(bore) :]
+            U = sp.coo_matrix(
+                np.vstack([Wr * e_r[:, :1] + Wt * t_b[:, :1], Wr * e_r[:, 1:] + Wt * t_b[:, 1:]])
+            )
             rows_x = np.concatenate([fpos[2 * bore], fpos[2 * bore + 1]])
             U = sp.csr_matrix((U.data, (rows_x[U.row], U.col)), shape=(Kf.shape[0], U.shape[1]))
             comp.add_low_rank(U, c_cup)

@@ -183,3 +183,57 @@ def test_run_ratios_are_converged_and_keep_the_converged_table():
     fine = cup_edge_stiffness_fourier(**CUP, waves=range(5), n_x=160, n_r=8)
     assert np.abs(rho / (fine / fine[0]) - 1).max() < 3e-4
     assert rho[1:] == pytest.approx([0.760, 0.562, 0.864, 1.90], rel=2e-3)
+
+
+def test_coupled_edge_matrices_hold_the_held_and_free_ends():
+    # M_n's tangential entry is the held end's k_n (the same meridian model, radial amplitude
+    # 0); eliminating the radial amplitude (the end free to move radially, but as one through
+    # the wall) gives k_tt - k_rt^2 / k_rr, which can only lie above the free end's k_n (that
+    # one lets the radial motion vary through the wall: more freedom, less energy) and close
+    # to it (measured +0.05 % at n = 3, +0.9 % at n = 24; 1.5 % allowed)
+    from pipeline.contact.cup_modes import edge_stiffness_matrices, edge_stiffness_ratios
+
+    mats = np.array(edge_stiffness_matrices(*CUP.values(), 24))
+    free = np.array(edge_stiffness_ratios(*CUP.values(), 24))
+    held = np.array(edge_stiffness_ratios(*CUP.values(), 24, "held"))
+    np.testing.assert_allclose(mats[:, 1, 1], held, rtol=1e-9)
+    schur = mats[:, 1, 1] - mats[:, 0, 1] ** 2 / mats[:, 0, 0]
+    assert np.all(schur >= free * (1 - 1e-9))
+    assert np.all(schur <= free * 1.015)
+    assert np.all(np.linalg.eigvalsh(mats) > 0)  # the cup end's energy is positive
+    assert mats[0, 0, 1] == pytest.approx(0.0, abs=1e-9)  # a uniform expansion does not twist
+
+
+def test_coupled_correction_gives_each_pattern_its_line_forces():
+    # a bore pattern (a cos 3 theta, b sin 3 theta) and its turn on 360 equal nodes: the term
+    # W diag(c) W^T gives line forces k_line (M_3 - diag(0, 1)) [a, b] in the same shapes
+    # (exact for a harmonic below half the node count: the weighted sums are exact quadratures)
+    from pipeline.contact.cup_modes import coupled_correction
+
+    nb, r_b, k_line = 360, 40.0, 7.0
+    th = 2 * np.pi * np.arange(nb) / nb
+    w = np.full(nb, 2 * np.pi * r_b / nb)
+    mats = [
+        ((0.3, 0.0), (0.0, 1.0)),
+        ((0.2, 0.1), (0.1, 0.8)),
+        ((0.3, 0.4), (0.4, 1.5)),
+        ((0.5, 0.7), (0.7, 2.6)),
+    ]
+    W, c = coupled_correction(th, w, mats, k_line)
+    a, b = 0.7, -1.3
+    dM = np.array(mats[3]) - np.diag([0.0, 1.0])
+    fa, fb = k_line * dM @ [a, b]
+    for q_r, q_t, s_r, s_t in (
+        (a * np.cos(3 * th), b * np.sin(3 * th), np.cos(3 * th), np.sin(3 * th)),
+        (a * np.sin(3 * th), -b * np.cos(3 * th), np.sin(3 * th), -np.cos(3 * th)),
+    ):
+        F = W @ (c * (W.T @ np.concatenate([q_r, q_t])))
+        np.testing.assert_allclose(F[:nb], w * fa * s_r, atol=1e-12 * abs(fa) * w[0])
+        np.testing.assert_allclose(F[nb:], w * fb * s_t, atol=1e-12 * abs(fb) * w[0])
+    F0 = W @ (c * (W.T @ np.concatenate([np.ones(nb), np.zeros(nb)])))  # uniform expansion
+    np.testing.assert_allclose(F0[:nb], w * k_line * 0.3, rtol=1e-12)
+
+
+def test_coupled_end_needs_the_modal_cup():
+    with pytest.raises(ValueError, match="cup_end = 'coupled' needs cup_model = 'modal'"):
+        ContactConfig(cup_end="coupled")

@@ -134,3 +134,31 @@ def test_modal_cup_with_the_elastic_circular_spline_balances(pair, modal):
     assert abs(r.steps[-1].moments["teeth_nm"] - T_NM) < 1e-6 * T_NM
     rigid = np.nanmax(modal[8].steps[-1].root_stress_mpa)
     assert abs(np.nanmax(r.steps[-1].root_stress_mpa) / rigid - 1) < 0.01
+
+
+def test_coupled_cup_end_is_the_held_one_on_a_radially_held_bore(pair):
+    # The coupled cup end moves radially with the bore; with the bore's radial motion
+    # prescribed (bore = "radial": the ideal wave's), it has no radial increment, so it is
+    # exactly the held end (measured: rotation and root stress equal to 1e-12); on the cam
+    # the bore moves radially and the coupled end is its own solution, balanced to round-off
+    # (measured 1e-13; at 40 N m its root stress 9867 MPa lies between free 9968 and held
+    # 9769, its rotation 1.8951e-4 rad between 1.8941e-4 and 1.9058e-4)
+    held = _solve(pair, cup_model="modal", cup_modes=8, cup_end="held")
+    coupled = _solve(pair, cup_model="modal", cup_modes=8, cup_end="coupled")
+    sh, sc = held.steps[-1], coupled.steps[-1]
+    assert sc.rotation_rad == pytest.approx(sh.rotation_rad, rel=1e-9)
+    np.testing.assert_allclose(sc.tooth_force_n, sh.tooth_force_n, rtol=0, atol=1e-8 * sh.tooth_force_n.max())
+    fs, cs, fe_cfg, mesh = pair
+    cfg = ContactConfig(
+        enabled=True,
+        bore="cam",
+        roi_teeth=1,
+        coarse_factor=1.0,
+        torques_nm=(0.0, T_NM),
+        cup_model="modal",
+        cup_modes=8,
+        cup_end="coupled",
+    )
+    cam = solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh)
+    assert abs(cam.steps[-1].moments["residual_rel"]) < 1e-9
+    assert cam.extra["cup_mode_matrices"][2][0][1] > 0  # the n = 2 coupling reached the ring
