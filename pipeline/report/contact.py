@@ -414,6 +414,11 @@ def contact_context(run) -> dict:
         "contact_leaves_out": first.windup_leaves_out,
         "contact_cup_modal": cfg.get("cup_model", "uniform") == "modal",
         "contact_cup_modes": cfg.get("cup_modes", 24),
+        "contact_cup_end": {
+            "free": "its open end moving radially freely",
+            "held": "its open end held round",
+            "coupled": "its open end moving radially with the rim's bore",
+        }.get(cfg.get("cup_end", "free"), "its open end moving radially freely"),
         "t_contact": comparison_table(run, recs),
         "t_contact_steps": steps_table(recs),
         "t_contact_windup": windup_table(recs),
