@@ -168,8 +168,12 @@ def _stop_pool(pool) -> None:
         if proc.is_alive():
             proc.kill()
     pool.shutdown(wait=False, cancel_futures=True)
+    deadline = time.monotonic() + 10
     for proc in procs:
-        proc.join(timeout=10)
+        # join can return while the killed child is not yet reaped (its sentinel closes
+        # just before it becomes a zombie): wait until it is, within the deadline
+        while proc.is_alive() and time.monotonic() < deadline:
+            proc.join(timeout=0.1)
 
 
 #: Seconds between the worker's checks that its parent still lives (the fallback where
