@@ -1,6 +1,6 @@
 """Wall time of a comparison run split by stage, checked against the stage budgets.
 
-    python benchmarks/bench_run.py                       # configs/compare.toml (contact on: ~17 min at load 7-10)
+    python benchmarks/bench_run.py                       # configs/compare.toml (contact on: 3.5 min on 2 quiet cores)
     python benchmarks/bench_run.py configs/small.toml --no-ring
 
 Runs ``python -m pipeline run CONFIG --out <tmp>`` in a fresh interpreter (so import
