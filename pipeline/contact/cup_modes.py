@@ -269,28 +269,38 @@ class _Meridian:
         self.K1 = Ka - K0 - self.K2
         self.K0 = K0
 
-    def edge_energy(self, n: int, v_r: float | None, v_t: float) -> float:
-        """u^T K(n) u / R of the solution with the open end's b = v_t r / R and a = v_r
-        (the same through the wall; None: a free), the rest of the end free, x = 0 clamped."""
-        D = [self.base, self.end_t] + ([self.end_r] if v_r is not None else [])
-        D = np.unique(np.concatenate(D))
-        x = np.zeros(self.N)
-        x[self.end_t] = v_t * self.loc[0, self.end_t] / self.R
-        if v_r is not None:
-            x[self.end_r] = v_r
+    def _solve(self, n: int, held_r: bool, edge: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
+        """Solutions (N, k) of K(n) for k sets of open-end data ``edge`` (N, k) (zero off the
+        end; the end's b always prescribed, its a too when ``held_r``), x = 0 clamped: one
+        factorisation for all k."""
+        D = np.unique(np.concatenate([self.base, self.end_t] + ([self.end_r] if held_r else [])))
         free = np.setdiff1d(np.arange(self.N), D)
         K = (self.K0 + n * self.K1 + (n * n) * self.K2).tocsr()
         Kf = K[free]
-        u = x.copy()
-        u[free] = factorize(Kf[:, free])(-(Kf[:, D] @ x[D]))
-        return float(u @ (K @ u)) / self.R
+        u = edge.copy()
+        u[free] = np.asarray(factorize(Kf[:, free])(-(Kf[:, D] @ edge[D]))).reshape(len(free), -1)
+        return u, K
+
+    def _edge(self, v_r: float, v_t: float) -> np.ndarray:
+        """Open-end data b = v_t r / R, a = v_r (the same through the wall), (N,)."""
+        x = np.zeros(self.N)
+        x[self.end_t] = v_t * self.loc[0, self.end_t] / self.R
+        x[self.end_r] = v_r
+        return x
+
+    def edge_energy(self, n: int, v_r: float | None, v_t: float) -> float:
+        """u^T K(n) u / R of the solution with the open end's b = v_t r / R and a = v_r
+        (the same through the wall; None: a free), the rest of the end free, x = 0 clamped."""
+        u, K = self._solve(n, v_r is not None, self._edge(v_r or 0.0, v_t)[:, None])
+        return float(u[:, 0] @ (K @ u[:, 0])) / self.R
 
     def edge_matrix(self, n: int) -> np.ndarray:
         """[[k_rr, k_rt], [k_rt, k_tt]] of harmonic n for the end's (a, b) amplitudes
-        (a uniform through the wall, b = V r / R), from three solves by polarisation."""
-        k_rr, k_tt = self.edge_energy(n, 1.0, 0.0), self.edge_energy(n, 0.0, 1.0)
-        k_rt = 0.5 * (self.edge_energy(n, 1.0, 1.0) - k_rr - k_tt)
-        return np.array([[k_rr, k_rt], [k_rt, k_tt]])
+        (a uniform through the wall, b = V r / R): u_i^T K u_j / R of the unit radial and
+        unit tangential solutions (one factorisation, both end components prescribed)."""
+        u, K = self._solve(n, True, np.column_stack([self._edge(1.0, 0.0), self._edge(0.0, 1.0)]))
+        k = u.T @ (K @ u) / self.R
+        return 0.5 * (k + k.T)
 
 
 def membrane_edge_stiffness(

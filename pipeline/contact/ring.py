@@ -360,7 +360,8 @@ def solve_ring_contact(
 
         k_line = spring_line_stiffness(k_cup, b, r_b)
         k = k_line * w_bore
-        ut_kin = np.sum(kinematic_displacement(xb, r_m, w0, MAJOR) * t_b, axis=1)
+        g_kin = kinematic_displacement(xb, r_m, w0, MAJOR)  # the ideal wave at the bore nodes
+        ut_kin, ur_kin = np.sum(g_kin * t_b, axis=1), np.sum(g_kin * e_r, axis=1)
         idx = np.concatenate([2 * bore, 2 * bore + 1])
         tt = np.concatenate([t_b[:, 0], t_b[:, 1]])
         kk = np.concatenate([k, k])
@@ -397,7 +398,6 @@ def solve_ring_contact(
             W_cup, c_cup = np.zeros((2 * len(bore), 0)), np.zeros(0)
             cup_extra = {}
         nb = len(bore)
-        ur_kin = np.sum(kinematic_displacement(xb, r_m, w0, MAJOR) * e_r, axis=1)
 
         def spring_force(dr, dt):
             """(radial, tangential) spring force on each bore node for the bore's motion
@@ -464,6 +464,10 @@ def solve_ring_contact(
     def torque_all(u, theta):
         return torque(u[:n_fs], theta)
 
+    def tooth_projection(un):
+        """Every tooth-surface node at the nodal displacements ``un`` (n, 2) projected on the CS."""
+        return project(cs_master.moved(un), xt + un[tnodes])
+
     def rows_about(u_ref):
         """Cam and tooth rows linearised about u_ref (tooth candidates re-searched)."""
         un = u_ref.reshape(-1, 2)
@@ -471,7 +475,7 @@ def solve_ring_contact(
             cand = np.zeros(0, np.int64)
             tooth = _empty_rows()
         else:
-            pr = project(cs_master.moved(un), xt + un[tnodes])
+            pr = tooth_projection(un)
             # nodes within the search distance; if none is, those within it of the nearest
             # (a torque turns the ring until teeth touch: without rows it would be ignored);
             # where the reference penetrates, the search grows by the deepest penetration (the
@@ -495,9 +499,7 @@ def solve_ring_contact(
         the search distance, so the result does not depend on it."""
         if cs_master is None:
             return 0
-        un = u.reshape(-1, 2)
-        pr = project(cs_master.moved(un), xt + un[tnodes])
-        pen = np.flatnonzero(pr.gap < -cfg.gap_tol_mm)
+        pen = np.flatnonzero(tooth_projection(u.reshape(-1, 2)).gap < -cfg.gap_tol_mm)
         return int(np.count_nonzero(~np.isin(pen, cand)))
 
     fpos = comp = u_a = u_b = None

@@ -263,12 +263,21 @@ def _worker(index: int, cfg: RunConfig, folder: str, with_ring: bool, progress) 
         handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
         root.addHandler(handler)
         root.setLevel(logging.INFO)
+    with _counted_busy():
+        hook = progress if _BUSY is None else _RebalancingProgress(progress)
+        return _case_row(case, cfg, Path(folder) / case.name, hook, with_ring)
+
+
+@contextlib.contextmanager
+def _counted_busy():
+    """This worker counted in the run's busy workers while inside (no-op outside a run's pool)."""
     if _BUSY is None:
-        return _case_row(case, cfg, Path(folder) / case.name, progress, with_ring)
+        yield
+        return
     with _BUSY.get_lock():
         _BUSY.value += 1
     try:
-        return _case_row(case, cfg, Path(folder) / case.name, _RebalancingProgress(progress), with_ring)
+        yield
     finally:
         with _BUSY.get_lock():
             _BUSY.value -= 1

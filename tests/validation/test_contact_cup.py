@@ -31,12 +31,12 @@ def pair():
     return fs, cs, fe_cfg, (geom, sk)
 
 
-def _solve(pair, **contact):
-    """The pair at 0, T/2, T (radial bore) with the given ``[contact]`` settings."""
+def _solve(pair, bore="radial", **contact):
+    """The pair at 0, T/2, T (radial bore unless told) with the given ``[contact]`` settings."""
     fs, cs, fe_cfg, mesh = pair
     cfg = ContactConfig(
         enabled=True,
-        bore="radial",
+        bore=bore,
         roi_teeth=1,
         coarse_factor=1.0,
         torques_nm=(0.0, T_NM / 2, T_NM),
@@ -148,17 +148,6 @@ def test_coupled_cup_end_is_the_held_one_on_a_radially_held_bore(pair):
     sh, sc = held.steps[-1], coupled.steps[-1]
     assert sc.rotation_rad == pytest.approx(sh.rotation_rad, rel=1e-9)
     np.testing.assert_allclose(sc.tooth_force_n, sh.tooth_force_n, rtol=0, atol=1e-8 * sh.tooth_force_n.max())
-    fs, cs, fe_cfg, mesh = pair
-    cfg = ContactConfig(
-        enabled=True,
-        bore="cam",
-        roi_teeth=1,
-        coarse_factor=1.0,
-        torques_nm=(0.0, T_NM),
-        cup_model="modal",
-        cup_modes=8,
-        cup_end="coupled",
-    )
-    cam = solve_ring_contact(fs_outline=fs, cs_outline=cs, fe_cfg=fe_cfg, contact_cfg=cfg, mesh=mesh)
+    cam = _solve(pair, bore="cam", cup_model="modal", cup_modes=8, cup_end="coupled")
     assert abs(cam.steps[-1].moments["residual_rel"]) < 1e-9
     assert cam.extra["cup_mode_matrices"][2][0][1] > 0  # the n = 2 coupling reached the ring
