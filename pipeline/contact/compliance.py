@@ -1,19 +1,23 @@
-"""The compliance of an SPD stiffness on a chosen, growing set of DOFs: G = (K^-1)_cc.
+"""The compliance of an SPD stiffness on a chosen, growing set of DOFs: G = (K^-1)_ww.
 
 One sparse factorisation of K (the free system: Dirichlet DOFs removed) serves every
-back-solve.  The dense block G on the DOFs c that contact rows can touch is built
+back-solve.  The dense block G on the DOFs w that contact rows touch is built
 
 - with PARDISO (``backend`` "pardiso" or "auto" with pypardiso present): from the
-  Schur complement S = K_cc - K_ci K_ii^-1 K_ic that PARDISO returns from one
-  factorisation with the rows c marked (``iparm(36) = 1``); G = S^-1 (dense Cholesky
-  inverse).  K^-1 restricted to c is exactly the inverse of the Schur complement onto c,
-  so this is the same G as |c| back-solves at about the cost of one more factorisation
-  plus O(|c|^3) dense work;
-- otherwise, or when DOFs are added later (:meth:`Compliance.extend`), by blocked
+  Schur complement S = K_cc - K_ci K_ii^-1 K_ic onto a condensed set c (the DOFs rows
+  may touch) that PARDISO returns from one factorisation with the rows c marked
+  (``iparm(36) = 1``), and its dense Cholesky factor S = L L^T.  K^-1 restricted to c
+  is exactly S^-1, so this is the same G as |c| back-solves at about the cost of one
+  more factorisation plus O(|c|^3) dense work.  G is formed up front only on the DOFs
+  likely to be touched (``first``, ordered last in S: the inverse of L's trailing
+  block); any other DOF of c gets its rows from two dense triangular solves with L
+  when it is first touched;
+- otherwise, and for DOFs outside c (:meth:`Compliance.extend`), by blocked
   multi-right-hand-side back-solves K^-1 E with E the unit columns of the new DOFs,
-  keeping only the rows on c (memory |c| x block, not N x |c|).
+  keeping only the rows on w (memory |w| x block, not N x |w|).
 
-Counts of factorisations and back-solve right-hand sides are kept for the cost report.
+Counts of factorisations, back-solve and dense-solve right-hand sides are kept for the
+cost report.
 """
 
 from __future__ import annotations
@@ -93,19 +97,10 @@ def pardiso_schur(K: sp.csr_matrix, dofs: np.ndarray) -> np.ndarray:
     return 0.5 * (S + S.T)
 
 
-def _spd_inverse(S: np.ndarray) -> np.ndarray:
-    """Inverse of a dense SPD matrix by LAPACK potrf + potri (n^3 flops, not the
-    7/3 n^3 of solving against the identity)."""
-    from scipy.linalg import lapack
-
-    c, info = lapack.dpotrf(S, lower=True, clean=True, overwrite_a=False)
-    if info != 0:
-        raise SolverError(f"the condensed stiffness is not positive definite (potrf info {info})")
-    inv, info = lapack.dpotri(c, lower=True, overwrite_c=True)
-    if info != 0:
-        raise SolverError(f"inverting the condensed stiffness failed (potri info {info})")
-    # potri fills the lower triangle; mirror it in place, a block of rows at a time
-    # (np.tril copies of the whole matrix cost seconds and twice its memory)
+def _mirror_lower(inv: np.ndarray) -> np.ndarray:
+    """The symmetric matrix whose lower triangle potri filled, in C order."""
+    # mirror it in place, a block of rows at a time (np.tril copies of the whole matrix
+    # cost seconds and twice its memory)
     n = inv.shape[0]
     for i0 in range(0, n, 512):
         i1 = min(i0 + 512, n)
@@ -118,63 +113,166 @@ def _spd_inverse(S: np.ndarray) -> np.ndarray:
     return inv.T if not inv.flags.c_contiguous else inv
 
 
-class Compliance:
-    """G = (K^-1)_cc of the SPD free-system stiffness ``K`` on the DOFs ``c`` (free numbering)."""
+def _cholesky(S: np.ndarray) -> np.ndarray:
+    """Lower Cholesky factor of a dense SPD matrix (LAPACK potrf, Fortran order)."""
+    from scipy.linalg import lapack
 
-    def __init__(self, K: sp.spmatrix, dofs: np.ndarray, backend: str = "auto", schur: bool = True) -> None:
+    c, info = lapack.dpotrf(S, lower=True, clean=True, overwrite_a=False)
+    if info != 0:
+        raise SolverError(f"the condensed stiffness is not positive definite (potrf info {info})")
+    return c
+
+
+def _trailing_inverse(L: np.ndarray, k: int) -> np.ndarray:
+    """(S^-1) on the last ``k`` positions of S = L L^T, from L alone.
+
+    L^-1 is lower triangular, so (S^-1)_tt = (L^-T L^-1)_tt = (L_tt L_tt^T)^-1: potri
+    on the trailing k x k block of the factor (2/3 k^3 flops instead of 2/3 n^3 for the
+    whole inverse; LAPACK's potri is also slower per flop than potrf)."""
+    from scipy.linalg import lapack
+
+    n = L.shape[0]
+    if k == 0:
+        return np.zeros((0, 0))
+    Ltt = np.array(L[n - k :, n - k :], order="F")
+    inv, info = lapack.dpotri(Ltt, lower=True, overwrite_c=True)
+    if info != 0:
+        raise SolverError(f"inverting the condensed stiffness failed (potri info {info})")
+    return _mirror_lower(inv)
+
+
+def _spd_inverse(S: np.ndarray) -> np.ndarray:
+    """Inverse of a dense SPD matrix by LAPACK potrf + potri (n^3 flops, not the
+    7/3 n^3 of solving against the identity)."""
+    return _trailing_inverse(_cholesky(S), S.shape[0])
+
+
+class Compliance:
+    """G = (K^-1)_ww of the SPD free-system stiffness ``K`` on a working set of DOFs w
+    (free numbering), grown on demand by :meth:`extend`.
+
+    With PARDISO the DOFs ``dofs`` (the condensed set c) are condensed at once: the
+    Schur complement S onto c and its dense Cholesky factor L.  G is formed up front only
+    on ``first`` (a subset of c; default all of c), ordered last in S so that G there is
+    the inverse of L's trailing block; a DOF of c outside ``first`` gets its rows of G
+    when :meth:`extend` asks for it, from two dense triangular solves with L (about
+    2 |c|^2 flops, milliseconds, against a sparse back-solve of the whole ring's factor
+    at about 0.1 s a DOF).  DOFs outside c are added by sparse back-solves.  Without
+    PARDISO (or ``schur=False``) G on ``dofs`` comes from blocked back-solves.
+    """
+
+    def __init__(
+        self,
+        K: sp.spmatrix,
+        dofs: np.ndarray,
+        backend: str = "auto",
+        schur: bool = True,
+        first: np.ndarray | None = None,
+    ) -> None:
         self.K = sp.csr_matrix(K)
         self.backend = _resolve(backend)
+        n = self.K.shape[0]
         t0 = time.perf_counter()
         self.solve_fn = factorize(self.K, self.backend)
         self.factorizations = 1
         self.back_solves = 0
+        self.dense_solves = 0
         self.seconds = {"factorize_s": time.perf_counter() - t0, "condense_s": 0.0, "back_solve_s": 0.0}
-        self.dofs = np.zeros(0, np.int64)
-        self.pos = -np.ones(self.K.shape[0], np.int64)
+        self.dofs = np.zeros(0, np.int64)  # the working set w, in G's order
+        self.pos = -np.ones(n, np.int64)  # DOF -> its row of G (-1: not in w)
         self.G = np.zeros((0, 0))
         self._low_rank = None
+        # the condensed set (Schur path): its order in S and L, and the factor
+        self._cidx = -np.ones(n, np.int64)
+        self._L = None
+        self._GU_c = None  # K^-1 U on c (low-rank term), rows in S's order
+        # DOFs outside c added by back-solves: their K^-1 columns on c (S's order)
+        self._out = np.zeros(0, np.int64)
+        self._X_out = np.zeros((0, 0))
         dofs = np.unique(np.asarray(dofs, np.int64))
         if len(dofs) and schur and self.backend == "pardiso":
+            first = dofs if first is None else np.intersect1d(np.asarray(first, np.int64), dofs)
+            later = np.setdiff1d(dofs, first)
+            order = np.concatenate([later, first])
             t0 = time.perf_counter()
-            S = pardiso_schur(self.K, dofs)
+            S = pardiso_schur(self.K, order)
             self.factorizations += 1
             self.seconds["schur_s"] = time.perf_counter() - t0
-            self.G = _spd_inverse(S)
-            self.seconds["dense_inverse_s"] = time.perf_counter() - t0 - self.seconds["schur_s"]
-            self.dofs = dofs
-            self.pos[dofs] = np.arange(len(dofs))
+            t1 = time.perf_counter()
+            self._L = _cholesky(S)
+            del S
+            self._cidx[order] = np.arange(len(order))
+            self._X_out = np.zeros((len(order), 0))
+            self.G = _trailing_inverse(self._L, len(first))
+            self.seconds["dense_inverse_s"] = time.perf_counter() - t1
+            self.dofs = first
+            self.pos[first] = np.arange(len(first))
             self.seconds["condense_s"] += time.perf_counter() - t0
+            self.seconds["dense_solve_s"] = 0.0
             logger.info(
-                "compliance on %d DOFs from the Schur complement: %.1f s", len(dofs), time.perf_counter() - t0
+                "compliance: %d DOFs condensed (Schur complement), G formed on %d of them: %.1f s",
+                len(dofs),
+                len(first),
+                time.perf_counter() - t0,
             )
         else:
             self.extend(dofs)
 
+    @property
+    def condensed_dofs(self) -> int:
+        """DOFs condensed so far: the Schur set and those added by back-solves."""
+        return (
+            int(np.count_nonzero(self._cidx >= 0)) + len(self._out) if self._L is not None else len(self.dofs)
+        )
+
     def add_low_rank(self, U: sp.spmatrix, c: np.ndarray) -> None:
         """Make this the compliance of K + U diag(c) U^T (Woodbury), U's rows all in c.
 
-        With A = U^T K^-1 U (= U_c^T G U_c, from G) and M = (I + diag(c) A)^-1 diag(c)
-        (symmetric), (K + U C U^T)^-1 = K^-1 - K^-1 U M U^T K^-1: G takes the change at
-        once, and each later solve is K^-1 (f - U M U^T K^-1 f), two back-solves of the
-        one factorisation.  Used by the cup's modal edge stiffness (dense over the bore,
-        low rank), which would make the sparse factorisation dense.  Once only.
+        With A = U^T K^-1 U and M = (I + diag(c) A)^-1 diag(c) (symmetric),
+        (K + U C U^T)^-1 = K^-1 - K^-1 U M U^T K^-1: G takes the change at once (and
+        every row :meth:`extend` adds later), and each later solve is
+        K^-1 (f - U M U^T K^-1 f), two back-solves of the one factorisation.  Used by the
+        cup's modal edge stiffness (dense over the bore, low rank), which would make the
+        sparse factorisation dense.  Once only.
         """
         if self._low_rank is not None:
             raise ValueError("add_low_rank: a low-rank term is already there")
         U = sp.csr_matrix(U)
         c = np.asarray(c, float)
         sup = np.unique(sp.coo_matrix(U).row)
-        pos = self.pos[sup]
-        if np.any(pos < 0):
-            raise ValueError("add_low_rank: U has rows outside the condensed set")
         Us = U[sup].toarray()
-        GU = self.G[:, pos] @ Us
-        A = Us.T @ GU[pos]
+        if self._L is not None:
+            if np.any(self._cidx[sup] < 0):
+                raise ValueError("add_low_rank: U has rows outside the condensed set")
+            Uc = np.zeros((self._L.shape[0], U.shape[1]))
+            Uc[self._cidx[sup]] = Us
+            self._GU_c = self._dense_solve(Uc)  # K^-1 U on c: U lives on c
+            A = Uc.T @ self._GU_c
+            self._low_rank = (U, None)
+            GU = self._gu(self.dofs)
+        else:
+            pos = self.pos[sup]
+            if np.any(pos < 0):
+                raise ValueError("add_low_rank: U has rows outside the condensed set")
+            GU = self.G[:, pos] @ Us
+            A = Us.T @ GU[pos]
         M = np.linalg.solve(np.eye(len(c)) + c[:, None] * A, np.diag(c))
         M = 0.5 * (M + M.T)
         self.G = self.G - GU @ M @ GU.T
         self.G = 0.5 * (self.G + self.G.T)
         self._low_rank = (U, M)
+
+    def _dense_solve(self, R: np.ndarray) -> np.ndarray:
+        """S^-1 R for R on c in S's order (two triangular solves with L), counted."""
+        from scipy.linalg import lapack
+
+        t0 = time.perf_counter()
+        X, info = lapack.dpotrs(self._L, R, lower=True)
+        if info != 0:
+            raise SolverError(f"the condensed solve failed (potrs info {info})")
+        self.dense_solves += R.shape[1]
+        self.seconds["dense_solve_s"] += time.perf_counter() - t0
+        return X
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """K^-1 rhs (vector or matrix), counted."""
@@ -189,7 +287,7 @@ class Compliance:
         return x.reshape(rhs.shape)
 
     def extend(self, dofs: np.ndarray) -> int:
-        """Add the DOFs not yet in c (blocked back-solves); returns how many were added."""
+        """Add the DOFs not yet in w; returns how many were added."""
         new = np.unique(np.asarray(dofs, np.int64))
         new = new[self.pos[new] < 0]
         if not len(new):
@@ -197,14 +295,7 @@ class Compliance:
         t0 = time.perf_counter()
         n_old, n_new = len(self.dofs), len(new)
         all_dofs = np.concatenate([self.dofs, new])
-        cross = np.zeros((n_old + n_new, n_new))
-        n = self.K.shape[0]
-        for j0 in range(0, n_new, BLOCK):
-            cols = new[j0 : j0 + BLOCK]
-            E = np.zeros((n, len(cols)))
-            E[cols, np.arange(len(cols))] = 1.0
-            X = self.solve(E)
-            cross[:, j0 : j0 + len(cols)] = X[all_dofs]
+        cross = self._columns(new, all_dofs) if self._L is not None else self._back_solved(new, all_dofs)
         G = np.empty((n_old + n_new, n_old + n_new))
         G[:n_old, :n_old] = self.G
         G[:, n_old:] = cross
@@ -216,8 +307,92 @@ class Compliance:
         logger.info("compliance extended by %d DOFs (now %d)", n_new, len(all_dofs))
         return n_new
 
+    def _back_solved(self, new: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """G[rows, new] by blocked sparse back-solves (the low-rank term included)."""
+        cross = np.zeros((len(rows), len(new)))
+        n = self.K.shape[0]
+        for j0 in range(0, len(new), BLOCK):
+            cols = new[j0 : j0 + BLOCK]
+            E = np.zeros((n, len(cols)))
+            E[cols, np.arange(len(cols))] = 1.0
+            X = self.solve(E)
+            cross[:, j0 : j0 + len(cols)] = X[rows]
+        return cross
+
+    def _columns(self, new: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """G[rows, new] on the Schur path: DOFs of c by dense solves with L, the others by
+        sparse back-solves of K (kept on c for later rows); the low-rank term applied."""
+        nc = self._L.shape[0]
+        cidx = self._cidx
+        out = new[cidx[new] < 0]
+        if len(out):  # K^-1 columns of the new outside DOFs, on c and on every outside DOF
+            n = self.K.shape[0]
+            order = np.argsort(cidx[cidx >= 0])
+            c_dofs = np.flatnonzero(cidx >= 0)[order]
+            blocks = []
+            for j0 in range(0, len(out), BLOCK):
+                cols = out[j0 : j0 + BLOCK]
+                E = np.zeros((n, len(cols)))
+                E[cols, np.arange(len(cols))] = 1.0
+                t0 = time.perf_counter()
+                X = np.asarray(self.solve_fn(E)).reshape(n, len(cols))
+                self.back_solves += len(cols)
+                self.seconds["back_solve_s"] += time.perf_counter() - t0
+                blocks.append(X[np.concatenate([c_dofs, self._out, out])])
+            X_new = np.hstack(blocks)  # rows: c (S's order), earlier outside DOFs, new ones
+            n_prev = len(self._out)
+            X_prev = np.zeros((nc + n_prev + len(out), n_prev))
+            X_prev[: nc + n_prev] = self._X_out
+            X_prev[nc + n_prev :] = X_new[nc : nc + n_prev].T  # symmetry: G0[new, prev]
+            self._X_out = np.hstack([X_prev, X_new])
+            self._out = np.concatenate([self._out, out])
+        # G0 (no low-rank term) on rows x new, by each row's and column's kind
+        opos = -np.ones(self.K.shape[0], np.int64)
+        opos[self._out] = np.arange(len(self._out))
+
+        def g0(r: np.ndarray, cols: np.ndarray) -> np.ndarray:
+            out_m = np.zeros((len(r), len(cols)))
+            rc, ro = cidx[r] >= 0, opos[r] >= 0
+            cc, co = cidx[cols] >= 0, opos[cols] >= 0
+            if cc.any():
+                R = np.zeros((nc, int(cc.sum())))
+                R[cidx[cols[cc]], np.arange(int(cc.sum()))] = 1.0
+                Y = self._dense_solve(R)  # S^-1 on c
+                out_m[np.ix_(rc, cc)] = Y[cidx[r[rc]]]
+                # outside rows against c columns: G0[o, c] = X_out[c, o]^T
+                out_m[np.ix_(ro, cc)] = self._X_out[cidx[cols[cc]]][:, opos[r[ro]]].T
+            if co.any():
+                out_m[np.ix_(rc | ro, co)] = self._X_out[np.where(rc, cidx[r], nc + opos[r])[rc | ro]][
+                    :, opos[cols[co]]
+                ]
+            return out_m
+
+        cross = g0(rows, new)
+        low = self._low_rank
+        if low is not None:
+            _, M = low
+            cross -= self._gu(rows) @ M @ self._gu(new).T
+        return cross
+
+    def _gu(self, dofs: np.ndarray) -> np.ndarray:
+        """Rows of K^-1 U (the low-rank term's columns) at ``dofs`` (in c or added)."""
+        cidx = self._cidx
+        out = np.zeros((len(dofs), self._GU_c.shape[1]))
+        rc = cidx[dofs] >= 0
+        out[rc] = self._GU_c[cidx[dofs[rc]]]
+        if (~rc).any():  # G0[o, c] U_c = X_out[c, o]^T U_c
+            U, _ = self._low_rank
+            sup = np.unique(sp.coo_matrix(U).row)
+            Uc = np.zeros((self._L.shape[0], U.shape[1]))
+            Uc[cidx[sup]] = U[sup].toarray()
+            opos = -np.ones(self.K.shape[0], np.int64)
+            opos[self._out] = np.arange(len(self._out))
+            nc = self._L.shape[0]
+            out[~rc] = self._X_out[:nc][:, opos[dofs[~rc]]].T @ Uc
+        return out
+
     def row_compliance(self, B: sp.spmatrix, dofs: np.ndarray) -> np.ndarray:
-        """C = B G B^T for rows ``B`` whose columns are the free DOFs ``dofs`` (all in c).
+        """C = B G B^T for rows ``B`` whose columns are the free DOFs ``dofs`` (all in w).
 
         B's columns are renumbered to G's order, so the product runs against the whole
         of G without copying the block on ``dofs`` (hundreds of MB on the default ring)."""
@@ -230,7 +405,7 @@ class Compliance:
         return np.asarray(Bc @ np.ascontiguousarray(BG.T))
 
     def restricted(self, dofs: np.ndarray) -> np.ndarray:
-        """G on ``dofs`` (all already in c), in the given order."""
+        """G on ``dofs`` (all already in w), in the given order."""
         p = self.pos[np.asarray(dofs, np.int64)]
         if np.any(p < 0):
             raise ValueError("restricted: DOFs outside the condensed set")
@@ -245,9 +420,12 @@ class BlockCompliance:
     B G B^T is the sum of the blocks' terms.  ``bounds`` are the blocks' free-DOF ranges
     [lo, hi) in order, covering 0..n."""
 
-    def __init__(self, K: sp.spmatrix, dofs: np.ndarray, bounds, backend: str = "auto") -> None:
+    def __init__(
+        self, K: sp.spmatrix, dofs: np.ndarray, bounds, backend: str = "auto", first: np.ndarray | None = None
+    ) -> None:
         K = sp.csr_matrix(K)
         dofs = np.unique(np.asarray(dofs, np.int64))
+        first = dofs if first is None else np.asarray(first, np.int64)
         self.bounds = [(int(lo), int(hi)) for lo, hi in bounds]
         if self.bounds[0][0] != 0 or self.bounds[-1][1] != K.shape[0]:
             raise ValueError("BlockCompliance: the blocks must cover the system")
@@ -257,13 +435,26 @@ class BlockCompliance:
             if K[lo:hi, hi:].nnz:
                 raise ValueError("BlockCompliance: the stiffness couples two blocks")
         self.blocks = [
-            Compliance(K[lo:hi, lo:hi], dofs[(dofs >= lo) & (dofs < hi)] - lo, backend)
+            Compliance(
+                K[lo:hi, lo:hi],
+                dofs[(dofs >= lo) & (dofs < hi)] - lo,
+                backend,
+                first=first[(first >= lo) & (first < hi)] - lo,
+            )
             for lo, hi in self.bounds
         ]
 
     @property
     def dofs(self) -> np.ndarray:
         return np.concatenate([b.dofs + lo for b, (lo, _) in zip(self.blocks, self.bounds, strict=True)])
+
+    @property
+    def condensed_dofs(self) -> int:
+        return sum(b.condensed_dofs for b in self.blocks)
+
+    @property
+    def dense_solves(self) -> int:
+        return sum(b.dense_solves for b in self.blocks)
 
     @property
     def factorizations(self) -> int:

@@ -236,21 +236,33 @@ def _ring_mesh(fs, fe_cfg, cfg: ContactConfig):
 CS_SMOOTH_SIGMA_COEF = 1.7e-4
 # The condensed set's tooth nodes: those the ideal wave brings within
 # max(PRESET_COEF m, PRESET_FACTOR x the search distance) of the CS.  The set only decides
-# what is condensed up front (the dense inverse grows with its cube); a node outside it that
-# comes within the search distance is added by back-solves, so the results do not depend on
-# it.  The preset is kept at its old 0.2 m (2 x the old 0.1 m search) while the rows' search
-# is 0.04 m: on dca_liu2025_r0.3m of compare.toml the contact solve went from 52 to 30 s
-# (fewer rows in the LCP, 18 back-solves instead of 94), the results equal to 1e-10.
-PRESET_COEF = 0.2
-PRESET_FACTOR = 2.0
+# what is condensed up front (the Schur complement grows with it); a node outside it that
+# comes within the search distance is added by back-solves (about 0.05-0.1 s a DOF on the
+# default ring), so the results do not depend on it.  Of these, the G block is formed up
+# front only on every bore node and the tooth nodes within max(FIRST_COEF m, FIRST_FACTOR x
+# the search distance); the rest get their rows of G from the condensed factor when a row
+# first touches them (:class:`~pipeline.contact.compliance.Compliance`, ``first``: two
+# dense triangular solves, milliseconds a DOF), so forming G costs the cube of what the
+# rows use, not of the preset.  compare.toml, one case alone on the quiet 2-core machine,
+# preset / first [m] -> contact wall: ctc_r0.38m 0.2 / all 43.0 s, 0.2 / 0.1 37.0 s, 0.2 /
+# 0.06 31.6 s, 0.2 / 0.04 31.6 s, 0.2 / 0.02 34.1 s (2084 DOFs from the factor),
+# 0.12 / 0.06 28.9 s, 0.08 / 0.06 29.6 s (84 more back-solves); involute_iso53a 0.2 / 0.06
+# 41.8 s, 0.12 / 0.06 33.2 s; dca_liu2025_r0.3m 0.2 / 0.06 33.7 s, 0.12 / 0.06 30.4 s.
+# Rotations and root stresses equal to 1e-10 throughout.
+PRESET_COEF = 0.12
+PRESET_FACTOR = 3.0
+FIRST_COEF = 0.06
+FIRST_FACTOR = 1.5
 # The elastic CS's surface nodes condensed up front: within max(CS_PRESET_COEF m,
-# CS_PRESET_FACTOR x the search distance) (plus two CS segments) of those tooth nodes.  They
+# CS_PRESET_FACTOR x the search distance) (plus two CS segments) of the tooth nodes within
+# max(CS_NEAR_COEF m, 2 x the search distance) of the CS under the ideal wave.  They
 # are a block of their own in the compliance
 # (:class:`~pipeline.contact.compliance.BlockCompliance`), so their cost is their own cube:
 # on ctc_r0.38m of compare.toml 0.2 m gave 9958 CS nodes, 0.1 m gives 8374 (16 748 DOFs; the
 # full-size elastic solve at 0 / 54 / 108 / 216 N m then took 146 s)
 CS_PRESET_COEF = 0.1
 CS_PRESET_FACTOR = 1.0
+CS_NEAR_COEF = 0.2
 CS_SMOOTH_STEP_COEF = 0.008
 
 
@@ -516,6 +528,7 @@ def solve_ring_contact(
         # distance), with the CS surface nodes near them (elastic CS); later
         # candidates are added by back-solves (Compliance.extend)
         pre = [bore] if cfg.bore != "prescribed" else []
+        first = list(pre)
         if cs_master is not None:
             from scipy.spatial import cKDTree
 
@@ -523,27 +536,39 @@ def solve_ring_contact(
 
             x_kin = xt + kinematic_displacement(xt, r_m, w0, MAJOR)
             pr0 = project(cs_master, x_kin)
-            near = pr0.gap < max(PRESET_COEF * m, PRESET_FACTOR * search)
+            pre_cut = max(PRESET_COEF * m, PRESET_FACTOR * search)
+            near = pr0.gap < pre_cut
             pre.append(tnodes[near])
-            if cs_body is not None and near.any():
+            first.append(tnodes[pr0.gap < min(max(FIRST_COEF * m, FIRST_FACTOR * search), pre_cut)])
+            # the CS nodes near the tooth nodes the old 0.2 m preset took (measured so)
+            cs_near = pr0.gap < max(CS_NEAR_COEF * m, 2.0 * search)
+            if cs_body is not None and cs_near.any():
                 mn = np.unique(cs_master.nodes)
-                d, _ = cKDTree(x_kin[near]).query(locs_all[:, mn].T)
+                d, _ = cKDTree(x_kin[cs_near]).query(locs_all[:, mn].T)
                 pre.append(mn[d < max(CS_PRESET_COEF * m, CS_PRESET_FACTOR * search) + 2.0 * cs_body.seg_mm])
         nodes0 = np.unique(np.concatenate(pre)) if pre else np.zeros(0, np.int64)
         logger.info(
-            "condensed set: %d bore nodes, %d tooth nodes near the CS (of %d), %d nodes in all",
+            "condensed set: %d bore nodes, %d tooth nodes near the CS (of %d; %d of them formed up front), "
+            "%d nodes in all",
             len(pre[0]) if cfg.bore != "prescribed" else 0,
             int(np.count_nonzero(near)) if cs_master is not None else 0,
             len(tnodes),
+            len(first[-1]) if cs_master is not None else 0,
             len(nodes0),
         )
         say(f"condensing the ring onto {2 * len(nodes0)} contact DOFs")
         dofs0 = fpos[np.concatenate([2 * nodes0, 2 * nodes0 + 1])]
+        first0 = np.unique(np.concatenate(first)) if first else np.zeros(0, np.int64)
+        if cs_body is not None and len(pre) > len(first):  # the elastic CS's preset: all of it first
+            first0 = np.union1d(first0, pre[-1])
+        first0 = fpos[np.concatenate([2 * first0, 2 * first0 + 1])]
         if cs_body is None:
-            comp = Compliance(Kf, dofs0, fe_cfg.backend)
+            comp = Compliance(Kf, dofs0, fe_cfg.backend, first=first0)
         else:  # two bodies, coupled only by the rows: each condensed and inverted on its own
             n_fs_free = int(np.count_nonzero(free[:n_fs]))
-            comp = BlockCompliance(Kf, dofs0, [(0, n_fs_free), (n_fs_free, Kf.shape[0])], fe_cfg.backend)
+            comp = BlockCompliance(
+                Kf, dofs0, [(0, n_fs_free), (n_fs_free, Kf.shape[0])], fe_cfg.backend, first=first0
+            )
         if W_cup is not None and W_cup.shape[1]:
             t_cup = time.perf_counter()
             # (free DOFs, r): each mode's weighted pattern along the bore nodes' normals and tangents
@@ -909,7 +934,9 @@ def _cost(solver: str, comp, steps, facts_wg: int) -> dict:
         "solver": solver,
         "factorizations": comp.factorizations,
         "back_solves": comp.back_solves,
-        "condensed_dofs": len(comp.dofs),
+        "condensed_dofs": comp.condensed_dofs,
+        "compliance_dofs": len(comp.dofs),
+        "dense_solves": comp.dense_solves,
         **comp.seconds,
     }
 

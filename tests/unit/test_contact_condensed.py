@@ -38,6 +38,42 @@ def test_compliance_is_the_inverse_on_the_chosen_dofs(schur):
     assert comp.back_solves == 17 + (0 if schur else 60)
 
 
+@pytest.mark.parametrize("low_rank_first", [True, False])
+def test_deferred_rows_of_the_condensed_set_are_the_inverse(low_rank_first):
+    # G formed up front on part of the condensed set only: the other DOFs of c get their
+    # rows from the dense factor (no sparse back-solve), DOFs outside c from back-solves,
+    # and a low-rank term (the modal cup) applies to every row whenever it is added.
+    # Against a dense inverse of K + U C U^T: round-off only (condition number ~ 1e3).
+    if "pardiso" not in available_backends():
+        pytest.skip("PARDISO's Schur complement needs pypardiso")
+    K = _laplacian()
+    n = K.shape[0]
+    rng = np.random.default_rng(3)
+    c = rng.choice(n, 80, replace=False)
+    first = c[:30]
+    U = np.zeros((n, 3))
+    U[first[:10]] = rng.normal(size=(10, 3))
+    cu = np.array([0.5, -0.05, 2.0])
+    ref = np.linalg.inv(K.toarray() + U @ np.diag(cu) @ U.T)
+    comp = Compliance(K, c, backend="pardiso", first=first)
+    assert len(comp.dofs) == 30 and comp.condensed_dofs == 80
+    if low_rank_first:
+        comp.add_low_rank(sp.csr_matrix(U), cu)
+    out = rng.choice(np.setdiff1d(np.arange(n), c), 7, replace=False)
+    assert comp.extend(np.concatenate([c[30:50], out[:3], first[:4]])) == 23
+    if not low_rank_first:
+        comp.add_low_rank(sp.csr_matrix(U), cu)
+    assert comp.extend(np.concatenate([c[50:], out[3:]])) == 34
+    every = np.concatenate([c, out])
+    tol = 1e-12 * np.abs(ref).max()
+    np.testing.assert_allclose(comp.restricted(every), ref[np.ix_(every, every)], rtol=0, atol=tol)
+    assert comp.back_solves == 7  # only the DOFs outside c
+    assert comp.dense_solves == 50 + 3  # the deferred DOFs of c and the three low-rank columns
+    assert comp.condensed_dofs == 87
+    f = rng.normal(size=(n, 2))
+    np.testing.assert_allclose(comp.solve(f), ref @ f, rtol=0, atol=1e-10 * np.abs(ref @ f).max())
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_bordered_pdas_without_rotation_is_the_lcp(seed):
     rng = np.random.default_rng(seed)
