@@ -45,8 +45,10 @@ def _resolve(backend: str) -> str:
     return next(b for b in ("pardiso", "cholmod", "superlu") if b in have)
 
 
-def pardiso_schur(K: sp.csr_matrix, dofs: np.ndarray) -> np.ndarray:
-    """Dense Schur complement of the SPD ``K`` onto ``dofs`` (PARDISO iparm(36) = 1)."""
+def pardiso_schur(K: sp.csr_matrix, dofs: np.ndarray, symmetric: bool = True) -> np.ndarray:
+    """Dense Schur complement of the SPD ``K`` onto ``dofs`` (PARDISO iparm(36) = 1), in
+    the order of ``dofs``; ``symmetric=False`` skips the symmetrisation of its round-off
+    (seconds on a 9000-DOF block) for callers that read one triangle only."""
     from pipeline.fe.solve import _new_pardiso_solver, _sorted
 
     n = K.shape[0]
@@ -93,7 +95,11 @@ def pardiso_schur(K: sp.csr_matrix, dofs: np.ndarray) -> np.ndarray:
         err.value = err2
     # PARDISO orders the Schur block by increasing original index
     order = np.argsort(np.argsort(dofs))
-    S = x.reshape(ns, ns)[np.ix_(order, order)]
+    S = x.reshape(ns, ns)
+    if not np.array_equal(order, np.arange(ns)):
+        S = S[np.ix_(order, order)]
+    if not symmetric:
+        return S
     return 0.5 * (S + S.T)
 
 
@@ -113,11 +119,17 @@ def _mirror_lower(inv: np.ndarray) -> np.ndarray:
     return inv.T if not inv.flags.c_contiguous else inv
 
 
-def _cholesky(S: np.ndarray) -> np.ndarray:
-    """Lower Cholesky factor of a dense SPD matrix (LAPACK potrf, Fortran order)."""
+def _cholesky(S: np.ndarray, overwrite: bool = False) -> np.ndarray:
+    """Lower Cholesky factor of a dense SPD matrix (LAPACK potrf, Fortran order), read
+    from S's lower triangle.  ``overwrite``: S may be destroyed; a C-ordered S is then
+    factorised through its transpose (the same symmetric matrix in Fortran order, its
+    lower triangle S's upper one), so no copy is made."""
     from scipy.linalg import lapack
 
-    c, info = lapack.dpotrf(S, lower=True, clean=True, overwrite_a=False)
+    if overwrite and S.flags.c_contiguous:
+        c, info = lapack.dpotrf(S.T, lower=True, clean=True, overwrite_a=True)
+    else:
+        c, info = lapack.dpotrf(S, lower=True, clean=True, overwrite_a=overwrite)
     if info != 0:
         raise SolverError(f"the condensed stiffness is not positive definite (potrf info {info})")
     return c
@@ -195,11 +207,11 @@ class Compliance:
             later = np.setdiff1d(dofs, first)
             order = np.concatenate([later, first])
             t0 = time.perf_counter()
-            S = pardiso_schur(self.K, order)
+            S = pardiso_schur(self.K, order, symmetric=False)  # potrf reads one triangle
             self.factorizations += 1
             self.seconds["schur_s"] = time.perf_counter() - t0
             t1 = time.perf_counter()
-            self._L = _cholesky(S)
+            self._L = _cholesky(S, overwrite=True)
             del S
             self._cidx[order] = np.arange(len(order))
             self._X_out = np.zeros((len(order), 0))
