@@ -25,13 +25,14 @@ from pipeline.report import (
     figures,
     inputs,
     paper,
+    parallel,
     tables,
     threed,
     validation,
     verdict,
 )
 from pipeline.report.data import LOAD_CASE_LABELS, NOT_RUN_2D, RunData, read_run
-from pipeline.report.pictures import render_pictures
+from pipeline.report.pictures import picture_tasks, render_pictures
 from pipeline.report.pictures3d import render_pictures_3d
 from pipeline.report.refs import references
 
@@ -365,7 +366,30 @@ def _environment() -> jinja2.Environment:
     )
 
 
-def build_report(folder: str | Path, *, progress=None) -> Path:
+def render_tasks(run: RunData) -> list[tuple[str, object]]:
+    """Every 2D figure and stress picture of the report as named tasks for
+    :func:`pipeline.report.parallel.prerender`, the longest first (they are handed out
+    in this order)."""
+    import functools
+
+    figs = [engagement.backlash_figure, verdict.fig_haigh, threed.fig_fillet_line, figures.fig_profiles]
+    if run.two_d:
+        figs = [
+            charts.fig_convergence,
+            figures.fig_root_profiles,
+            figures.fig_cycle,
+            charts.fig_validation_bars,
+            charts.fig_root_bars,
+            *figs,
+        ]
+    tasks = contact.figure_tasks(run)[:1]
+    if run.two_d:
+        tasks += picture_tasks(run)
+    tasks += contact.figure_tasks(run)[1:]
+    return tasks + [(f.task_name, functools.partial(f.draw, run)) for f in figs]
+
+
+def build_report(folder: str | Path, *, progress=None, jobs: int | None = None) -> Path:
     """Build ``<folder>/report.html`` from a finished results folder.
 
     Parameters
@@ -374,8 +398,11 @@ def build_report(folder: str | Path, *, progress=None) -> Path:
         A folder written by ``run`` (``summary.json``, case folders ...).
     progress : callable, optional
         ``progress(text)`` hears each part of the build as it starts: "reading results",
-        "stress pictures", "3D stress pictures" (with a 3D segment), the parts of
-        :func:`context` (:data:`CONTEXT_PARTS`) and "writing html".
+        "figures and stress pictures", "3D stress pictures" (with a 3D segment), the parts
+        of :func:`context` (:data:`CONTEXT_PARTS`) and "writing html".
+    jobs : int, optional
+        Processes rendering the figures (:mod:`pipeline.report.parallel`); default one
+        per core (``HARMONIC_FEA_REPORT_JOBS``).
 
     Returns
     -------
@@ -393,20 +420,24 @@ def build_report(folder: str | Path, *, progress=None) -> Path:
     t0 = time.perf_counter()
     say("reading results")
     run = read_run(folder)
-    if run.two_d:
-        say("stress pictures")
-    pictures = render_pictures(run) if run.two_d else {"clim": {}, "items": [], "notes": []}
-    t_pictures = time.perf_counter() - t0
-    pictures_3d, extra = None, ""
-    if threed.has_3d(run):
-        say("3D stress pictures")
-        t1 = time.perf_counter()
-        pictures_3d = render_pictures_3d(run)
-        t_3d = time.perf_counter() - t1
-        extra = f", 3D pictures {t_3d:.1f} s"
-        logger.info("3D stress pictures rendered in %.1f s", t_3d)
-    ctx = context(run, pictures, pictures_3d, progress=say)
-    ctx["build_time"] = f"{time.perf_counter() - t0:.1f} s (stress pictures {t_pictures:.1f} s{extra})"
+    say("figures and stress pictures")
+    tasks = render_tasks(run)
+    with parallel.prerender(tasks, jobs) as workers:
+        t_figures = time.perf_counter() - t0
+        pictures = render_pictures(run) if run.two_d else {"clim": {}, "items": [], "notes": []}
+        pictures_3d, extra = None, ""
+        if threed.has_3d(run):
+            say("3D stress pictures")
+            t1 = time.perf_counter()
+            pictures_3d = render_pictures_3d(run)
+            t_3d = time.perf_counter() - t1
+            extra = f", 3D pictures {t_3d:.1f} s"
+            logger.info("3D stress pictures rendered in %.1f s", t_3d)
+        ctx = context(run, pictures, pictures_3d, progress=say)
+    ctx["build_time"] = (
+        f"{time.perf_counter() - t0:.1f} s (figures and 2D stress pictures {t_figures:.1f} s, "
+        f"{len(tasks)} tasks on {workers} process(es){extra})"
+    )
     say("writing html")
     html = _environment().get_template("report.html.j2").render(**ctx)
     total = time.perf_counter() - t0
@@ -415,5 +446,5 @@ def build_report(folder: str | Path, *, progress=None) -> Path:
         artifacts.write_text_atomic(out, html)
     except OSError as exc:
         raise OutputError(f"cannot write {out}: {exc}") from None
-    logger.info("report %s written in %.1f s (pictures %.1f s)", out, total, t_pictures)
+    logger.info("report %s written in %.1f s (figures %.1f s)", out, total, t_figures)
     return out

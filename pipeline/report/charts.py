@@ -14,6 +14,7 @@ from pipeline.layout import adjust
 from pipeline.report.data import LOAD_CASE_LABELS, RunData, load_cases_of
 from pipeline.report.figures import case_colors, subplots, to_base64
 from pipeline.report.inputs import rim_thickness_mm
+from pipeline.report.parallel import prerendered
 from pipeline.report.validation import rim_factor
 
 
@@ -27,6 +28,7 @@ def _bar_or_label(ax, x, width, value, error, color, label, ymax_hint):
     ax.text(x, value + (error or 0.0), f"{value:.0f}", ha="center", va="bottom", fontsize=7)
 
 
+@prerendered("fig_root_bars")
 def fig_root_bars(run: RunData) -> str | None:
     """Central-tooth root stress per case and load case, error bars from the error estimate."""
     if not run.cases:
@@ -68,6 +70,7 @@ def fig_root_bars(run: RunData) -> str | None:
     return to_base64(fig)
 
 
+@prerendered("fig_validation_bars")
 def fig_validation_bars(run: RunData) -> str | None:
     """FE tooth-load root stress beside Lewis, ISO sigma_F0 and sigma_F0 Y_B per case."""
     cases = [c for c in run.ok_cases]
@@ -102,6 +105,7 @@ def fig_validation_bars(run: RunData) -> str | None:
     return to_base64(fig)
 
 
+@prerendered("fig_convergence")
 def fig_convergence(run: RunData) -> str | None:
     """Change of the central-tooth max principal stress per level, relative to the finest level.
 

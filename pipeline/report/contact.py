@@ -12,11 +12,13 @@ Reads each case's ``contact/contact.json`` and ``contact/contact_teeth.csv`` (wr
 from __future__ import annotations
 
 import base64
+import functools
 import io
 
 import numpy as np
 
 from pipeline.report.fmt import Table, num
+from pipeline.report.parallel import prerendered
 from pipeline.report.records import ContactRecord, contact_record
 
 DPI = 110
@@ -58,6 +60,7 @@ def _rated_teeth(rec: ContactRecord) -> dict | None:
     return None if rated is None else rec.teeth.get(float(rated.torque_nm))
 
 
+@prerendered("fig_load_distribution")
 def fig_load_distribution(recs: dict[str, ContactRecord], colors: dict[str, str]) -> str | None:
     """Tooth force against the angle from the major axis at the rated torque, every profile
     (solid: contact; dotted: the kinematic model's share)."""
@@ -84,6 +87,7 @@ def fig_load_distribution(recs: dict[str, ContactRecord], colors: dict[str, str]
     return _png(fig)
 
 
+@prerendered("fig_per_torque")
 def fig_per_torque(recs: dict[str, ContactRecord]) -> str | None:
     """Per profile (one panel each, fixed grid of 3 columns): tooth force vs angle at every torque."""
     from matplotlib.figure import Figure
@@ -115,6 +119,7 @@ def fig_per_torque(recs: dict[str, ContactRecord]) -> str | None:
     return _png(fig)
 
 
+@prerendered("fig_teeth_in_contact")
 def fig_teeth_in_contact(recs: dict[str, ContactRecord], colors: dict[str, str]) -> str | None:
     """Teeth in contact against the torque: drive (solid) and coast (dashed) flanks."""
     from matplotlib.figure import Figure
@@ -136,6 +141,7 @@ def fig_teeth_in_contact(recs: dict[str, ContactRecord], colors: dict[str, str])
     return _png(fig)
 
 
+@prerendered("fig_windup")
 def fig_windup(recs: dict[str, ContactRecord], colors: dict[str, str]) -> str | None:
     """Torque against output rotation: with the cup stand-in's twist (solid) and mesh + rim only (dashed)."""
     from matplotlib.figure import Figure
@@ -359,6 +365,21 @@ def windup_table(recs: dict[str, ContactRecord]) -> Table:
                 ]
             )
     return t
+
+
+def figure_tasks(run) -> list[tuple[str, object]]:
+    """The section's figures as named tasks for :func:`pipeline.report.parallel.prerender`
+    (the same calls :func:`contact_context` makes)."""
+    recs = records(run)
+    if not recs:
+        return []
+    colors = _colors(list(recs))
+    return [
+        ("fig_per_torque", functools.partial(fig_per_torque.draw, recs)),
+        ("fig_load_distribution", functools.partial(fig_load_distribution.draw, recs, colors)),
+        ("fig_teeth_in_contact", functools.partial(fig_teeth_in_contact.draw, recs, colors)),
+        ("fig_windup", functools.partial(fig_windup.draw, recs, colors)),
+    ]
 
 
 def contact_context(run) -> dict:

@@ -10,6 +10,7 @@ from pipeline.layout import adjust
 from pipeline.report.data import RunData
 from pipeline.report.figures import case_colors, subplots, to_base64
 from pipeline.report.fmt import Table, num
+from pipeline.report.parallel import prerendered
 
 
 def engagement_table(run: RunData) -> Table | None:
@@ -139,6 +140,7 @@ def clash_table(run: RunData) -> Table | None:
     return t
 
 
+@prerendered("backlash_figure")
 def backlash_figure(run: RunData) -> str | None:
     """Backlash against the tooth angle from the major axis, all cases on one plot."""
     cases = [c for c in run.cases if c.engagement and c.engagement.backlash_by_phi_mm]

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from pipeline.fe.load_cases import COMBINED, TOOTH_LOAD, WAVE_GENERATOR
 from pipeline.layout import adjust
 from pipeline.report.data import LOAD_CASE_LABELS, CaseData, RunData, load_cases_of
+from pipeline.report.parallel import prerendered
 
 DPI = 110
 _LOAD_STYLE = {COMBINED: "-", WAVE_GENERATOR: "--", TOOTH_LOAD: ":"}  # other load cases: dash-dot
@@ -75,6 +76,7 @@ def _local(case: CaseData) -> np.ndarray:
     return np.column_stack([np.arctan2(pts[:, 0], pts[:, 1]) * r2, r - r2])
 
 
+@prerendered("fig_profiles")
 def fig_profiles(run: RunData) -> str | None:
     """Tool profiles (a), generated flexspline teeth (b) and their roots (c) overlaid."""
     cases = [c for c in run.cases if c.rack is not None or c.tooth is not None]
@@ -148,6 +150,7 @@ def _converged(case: CaseData, load_case: str) -> bool:
     return load_case in rs and rs[load_case].convergence.converged
 
 
+@prerendered("fig_root_profiles")
 def fig_root_profiles(run: RunData) -> str | None:
     """Max principal stress along the central tooth's root, drive and coast, per case."""
     cases = [c for c in run.ok_cases if c.root is not None]
@@ -218,6 +221,7 @@ def fig_root_profiles(run: RunData) -> str | None:
     return to_base64(fig)
 
 
+@prerendered("fig_cycle")
 def fig_cycle(run: RunData) -> str | None:
     """Stress at the tracked root point over one WG revolution (whole-ring model)."""
     cases = [c for c in run.ok_cases if c.record.has_ring]

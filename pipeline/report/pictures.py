@@ -13,6 +13,7 @@ a scene.
 
 from __future__ import annotations
 
+import functools
 import logging
 
 import matplotlib
@@ -26,6 +27,7 @@ from pipeline.artifacts import STRESS_IMAGES_NPZ as STRESS_IMAGES
 from pipeline.fe.stress_images import FIELD_SUFFIX
 from pipeline.report.data import LOAD_CASE_LABELS, CaseData, RunData
 from pipeline.report.figures import to_base64
+from pipeline.report.parallel import take
 
 logger = logging.getLogger(__name__)
 
@@ -202,6 +204,48 @@ def _case_figure(imgs: dict, case: CaseData, lc: str, clim) -> str:
     return _CaseFigure(imgs, case, lc, clim).png(lc, clim)
 
 
+def _plan(run: RunData) -> tuple[dict, list, list[str], dict]:
+    """(images by case, the cases with pictures, notes on the others, colour range by
+    load case in the order the workers sampled them)."""
+    images = {c.name: load_images(c) for c in run.ok_cases}
+    cases = [c for c in run.ok_cases if images[c.name] is not None]
+    notes = [
+        f"{c.name}: no pictures ({'failed' if not c.ok else f'no {STRESS_IMAGES}'})."
+        for c in run.cases
+        if c not in cases
+    ]
+    pictured: dict[str, None] = {}  # the load cases the workers sampled, in their order
+    for c in cases:
+        pictured.update(dict.fromkeys(str(lc) for lc in images[c.name]["load_cases"]))
+    clims: dict = {}
+    for lc in pictured:
+        name = f"{lc}{FIELD_SUFFIX}"
+        ranges = [images[c.name][f"{name}__range"] for c in cases if f"{name}__range" in images[c.name]]
+        if not ranges:
+            break
+        clims[lc] = common_clim(run, lc, ranges)
+    return images, cases, notes, clims
+
+
+def _case_pngs(imgs: dict, case: CaseData, clims: dict) -> dict[str, str]:
+    """One case's picture of every load case (base64 PNG by load case): one figure,
+    redrawn for each (:class:`_CaseFigure`)."""
+    out: dict[str, str] = {}
+    fig = None
+    for lc, clim in clims.items():
+        if fig is None:
+            fig = _CaseFigure(imgs, case, lc, clim)
+        out[lc] = fig.png(lc, clim)
+    return out
+
+
+def picture_tasks(run: RunData) -> list[tuple[str, object]]:
+    """The per-case rendering of :func:`render_pictures` as named tasks for
+    :func:`pipeline.report.parallel.prerender`."""
+    images, cases, _, clims = _plan(run)
+    return [(f"pictures:{c.name}", functools.partial(_case_pngs, images[c.name], c, clims)) for c in cases]
+
+
 def render_pictures(run: RunData) -> dict:
     """Stress pictures of every finished case that has a stress_images.npz.
 
@@ -212,30 +256,14 @@ def render_pictures(run: RunData) -> dict:
         ``load_case``, ``image`` (base64 PNG); ``notes``: list of str (cases without
         pictures and why).
     """
-    images = {c.name: load_images(c) for c in run.ok_cases}
-    cases = [c for c in run.ok_cases if images[c.name] is not None]
-    notes = [
-        f"{c.name}: no pictures ({'failed' if not c.ok else f'no {STRESS_IMAGES}'})."
-        for c in run.cases
-        if c not in cases
+    images, cases, notes, clims = _plan(run)
+    pngs = {
+        c.name: take(f"pictures:{c.name}", functools.partial(_case_pngs, images[c.name], c, clims))
+        for c in cases
+    }
+    items = [
+        {"case": c.name, "load_case": lc, "label": LOAD_CASE_LABELS[lc], "image": pngs[c.name][lc]}
+        for lc in clims
+        for c in cases
     ]
-    out: dict = {"clim": {}, "items": [], "notes": notes}
-    pictured: dict[str, None] = {}  # the load cases the workers sampled, in their order
-    figures: dict[str, _CaseFigure] = {}  # one per case, redrawn for each load case
-    for c in cases:
-        pictured.update(dict.fromkeys(str(lc) for lc in images[c.name]["load_cases"]))
-    for lc in pictured:
-        name = f"{lc}{FIELD_SUFFIX}"
-        ranges = [images[c.name][f"{name}__range"] for c in cases if f"{name}__range" in images[c.name]]
-        if not ranges:
-            break
-        clim = common_clim(run, lc, ranges)
-        out["clim"][lc] = clim
-        for case in cases:
-            if case.name not in figures:
-                figures[case.name] = _CaseFigure(images[case.name], case, lc, clim)
-            img = figures[case.name].png(lc, clim)
-            out["items"].append(
-                {"case": case.name, "load_case": lc, "label": LOAD_CASE_LABELS[lc], "image": img}
-            )
-    return out
+    return {"clim": clims, "items": items, "notes": notes}

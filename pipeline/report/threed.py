@@ -20,6 +20,7 @@ from pipeline.layout import adjust
 from pipeline.report.data import LOAD_CASE_LABELS, NOT_RUN_2D, CaseData, RunData
 from pipeline.report.figures import case_colors, subplots, to_base64
 from pipeline.report.fmt import Table, num
+from pipeline.report.parallel import prerendered
 from pipeline.report.records import RootStress3D
 
 logger = logging.getLogger(__name__)
@@ -156,6 +157,7 @@ def max_3d(case: CaseData, lc: str) -> RootStress3D | None:
     return case.record.fe3d.root_stress.get(lc)
 
 
+@prerendered("fig_fillet_line")
 def fig_fillet_line(run: RunData) -> tuple[str, str] | None:
     """Root tension along the fillet line across the face width, per load case.
 

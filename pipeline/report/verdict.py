@@ -16,6 +16,7 @@ from pipeline.layout import adjust
 from pipeline.report.data import RunData
 from pipeline.report.figures import DPI, case_colors, subplots, to_base64
 from pipeline.report.fmt import Table, num
+from pipeline.report.parallel import prerendered
 from pipeline.report.records import FatigueFactors, FatigueRecord, Material
 
 NOT_CONVERGED = "not converged"
@@ -165,6 +166,7 @@ def verdict_table(run: RunData) -> Table | None:
     return t
 
 
+@prerendered("fig_haigh")
 def fig_haigh(run: RunData) -> str | None:
     """Haigh diagram: the chosen criterion's line, Langer's yield line and every profile's critical point."""
     fat = {k: v.factors for k, v in _fatigue(run).items() if v.ok}

@@ -254,3 +254,31 @@ def test_a_picture_redrawn_for_another_load_case_equals_a_fresh_one(results):
     reused = _CaseFigure(imgs, case, first, clims[first])
     assert reused.png(first, clims[first]) == _case_figure(imgs, case, first, clims[first])
     assert reused.png(second, clims[second]) == _case_figure(imgs, case, second, clims[second])
+
+
+def test_figures_rendered_in_parallel_give_the_same_report(results, tmp_path):
+    # The report's figures and pictures rendered by forked workers (the default: one per
+    # core) or one after the other in this process: the same page byte for byte, apart
+    # from the build's time stamp and timing line.
+    from pipeline.report import parallel
+    from pipeline.report.build import build_report, render_tasks
+    from pipeline.report.data import read_run
+
+    if not parallel.can_fork():
+        pytest.skip("no fork here (or another thread is running)")
+    pages = {}
+    for jobs in (1, 2):
+        folder = tmp_path / f"jobs{jobs}"
+        shutil.copytree(
+            results, folder, ignore=shutil.ignore_patterns("solution.vtu", "mesh.msh", "report.html")
+        )
+        build_report(folder, jobs=jobs)
+        html = (folder / "report.html").read_text()
+        assert f"on {jobs} process(es)" in html
+        html = html.replace(str(folder), "FOLDER")
+        pages[jobs] = re.sub(r"report built [^<]*", "", re.sub(r"[0-9.]+ s \(figures[^)]*\)", "", html))
+    assert pages[1] == pages[2]
+    # every picture and figure is a task: none is drawn again while the page is built
+    tasks = render_tasks(read_run(results))
+    n_png = pages[1].count("data:image/png")
+    assert len(tasks) >= 10 and n_png >= len(tasks)
