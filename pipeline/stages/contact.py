@@ -104,6 +104,27 @@ class ContactStage:
         return step_index(self.result, self.rated_torque_nm)
 
 
+#: Teeth whose root stresses lie within this fraction of the largest are tied: the
+#: wave generator's two lobes load two teeth 180 deg apart alike (the ring is built of
+#: identical sectors), so their values differ by solver round-off (1e-12 relative) and a
+#: plain argmax would name either, from run to run.
+TIE_RTOL = 1e-9
+
+
+def tied_argmax(values, phi_deg) -> int:
+    """Index of the largest of ``values`` (Z,); among values tied with it (:data:`TIE_RTOL`)
+    the tooth nearest the major axis (least |phi|, then the lower index)."""
+    v = np.asarray(values, float)
+    top = float(v.max())
+    cand = np.flatnonzero(v >= top - TIE_RTOL * abs(top))
+    return int(cand[np.argmin(np.abs(np.asarray(phi_deg, float)[cand]))])
+
+
+def tied_argmin(values, phi_deg) -> int:
+    """:func:`tied_argmax` of the smallest value."""
+    return tied_argmax(-np.asarray(values, float), phi_deg)
+
+
 def step_index(result, torque_nm: float) -> int | None:
     """Index of the step solved at ``torque_nm`` (to :data:`TORQUE_MATCH_RTOL`), or None."""
     for i, s in enumerate(result.steps):
@@ -242,7 +263,7 @@ def analyse_contact(*, cfg, geometry, engagement, stiffness, ring, fe2d, progres
     err, basis = None, "rated torque not among the contact torques"
     if i is not None:
         st = res.steps[i].root_stress_mpa
-        j = int(np.argmax(st))
+        j = tied_argmax(st, res.phi_deg)
         roi = _roi_teeth(geometry.flexspline.z, cc.roi_teeth)
         err, basis = root_stress_error_mpa(fe2d, contact_cfg=cc, stress_mpa=float(st[j]), in_roi=j in roi)
     rel = {
@@ -332,7 +353,7 @@ def contact_summary(stage: ContactStage) -> dict:
                 else float(np.max(s.root_stress_mpa)),
                 "max_root_stress_tooth": None
                 if s.root_stress_mpa is None
-                else int(np.argmax(s.root_stress_mpa)),
+                else tied_argmax(s.root_stress_mpa, r.phi_deg),
                 "bore": {
                     "max_pressure_mpa": float(bp.max()) if len(bp) else 0.0,
                     "mean_pressure_in_contact_mpa": float(bp[on].mean()) if on.any() else 0.0,
@@ -503,7 +524,7 @@ def contact_tooth_cycles(stage: ContactStage, *, peak_torque_nm: float) -> dict 
         if s.root_samples is None:
             raise ValueError(f"contact step at {s.torque_nm:g} N m has no root samples")
         table = np.asarray(s.root_samples.stress_mpa, float)  # (Z, P)
-        k = np.argmax(table, axis=0)
+        k = np.array([tied_argmax(table[:, p], phi) for p in range(table.shape[1])], int)
         return ToothCycles(table.max(axis=0), table.min(axis=0), k, s.root_samples.side, phi[k])
 
     out = {"rated": state(r.steps[stage.rated_index()])}
@@ -524,7 +545,7 @@ def contact_cycle_point(stage: ContactStage, index: int) -> dict:
     s = r.steps[stage.rated_index()]
     rs = s.root_samples
     col = np.asarray(rs.stress_mpa, float)[:, index]
-    jmax, jmin = int(np.argmax(col)), int(np.argmin(col))
+    jmax, jmin = tied_argmax(col, r.phi_deg), tied_argmin(col, r.phi_deg)
     z = len(r.phi_deg)
     roi = _roi_teeth(z, stage.roi_teeth) if stage.roi_teeth else set()  # unknown: coarse (larger error)
     return {

@@ -190,7 +190,7 @@ def test_report_build_shows_its_parts_in_the_progress(run_dir):
     from pipeline.report.build import CONTEXT_PARTS
 
     log = (run_dir / "run.log").read_text(encoding="utf-8")
-    parts = ["reading results", "stress pictures", *CONTEXT_PARTS, "writing html"]
+    parts = ["reading results", "figures and stress pictures", *CONTEXT_PARTS, "writing html"]
     at = [log.find(f"all: report: {p}") for p in parts]
     assert all(i >= 0 for i in at), dict(zip(parts, at, strict=True))
     assert at == sorted(at)

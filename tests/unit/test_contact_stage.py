@@ -245,3 +245,21 @@ def test_root_points_summary_and_missing_samples():
     bare = replace(stage.result, steps=tuple(replace(s, root_samples=None) for s in stage.result.steps))
     with pytest.raises(ValueError, match="no root samples"):
         contact_tooth_cycles(replace(stage, result=bare), peak_torque_nm=20.0)
+
+
+def test_the_critical_tooth_of_two_tied_lobes_is_the_one_nearest_the_major_axis():
+    # The two lobes load teeth 180 deg apart alike; round-off (1e-12) must not decide
+    # which one a report names (it did: ctc_paper's critical tooth read 140 at 173 deg in
+    # one run and 5 at -7 deg in the next, the stresses equal to 10 digits).  A real
+    # difference (1e-6) still wins.
+    from pipeline.stages.contact import tied_argmax, tied_argmin
+
+    phi = np.array([-6.67, 40.0, 173.33, -120.0])
+    for eps in (1e-12, -1e-12):
+        v = np.array([577.0391184, 300.0, 577.0391184 * (1 + eps), 100.0])
+        assert tied_argmax(v, phi) == 0
+        assert tied_argmin(-v, phi) == 0
+    v = np.array([577.0, 300.0, 577.0 * (1 + 1e-6), 100.0])
+    assert tied_argmax(v, phi) == 2
+    # three-way tie at equal |phi|: the lower index
+    assert tied_argmax(np.array([1.0, 1.0, 1.0]), np.array([10.0, -10.0, 10.0])) == 0
