@@ -32,9 +32,10 @@ does not depend on its complementarity constant).  ``solver``:
 - ``"condensed"`` (default): the stiffness of the ring (and of the elastic CS, a
   separate block) is factorised once per case and condensed onto the DOFs the rows can
   touch (every bore node, the tooth nodes predicted near the CS by the ideal wave, the
-  CS surface nodes near them): G = (K^-1)_cc from PARDISO's Schur complement
-  (:mod:`pipeline.contact.compliance`), extended by blocked back-solves when the search
-  brings new candidates; each linearisation is a dense PDAS on B G B^T bordered by the
+  CS surface nodes near them): G = (K^-1)_cc from PARDISO's Schur complement and its
+  dense Cholesky factor (:mod:`pipeline.contact.compliance`), formed up front on the bore
+  and the nearest tooth nodes only, the rest of c from the factor when a row first
+  touches it, DOFs outside c by blocked back-solves; each linearisation is a dense PDAS on B G B^T bordered by the
   output rotation (:mod:`pipeline.contact.condensed_rows`) plus one back-solve for the
   full displacement.  Two factorisations per case (the plain one for the back-solves,
   the Schur one).
@@ -539,13 +540,19 @@ def solve_ring_contact(
             pre_cut = max(PRESET_COEF * m, PRESET_FACTOR * search)
             near = pr0.gap < pre_cut
             pre.append(tnodes[near])
-            first.append(tnodes[pr0.gap < min(max(FIRST_COEF * m, FIRST_FACTOR * search), pre_cut)])
-            # the CS nodes near the tooth nodes the old 0.2 m preset took (measured so)
+            near_first = pr0.gap < min(max(FIRST_COEF * m, FIRST_FACTOR * search), pre_cut)
+            first.append(tnodes[near_first])
+            # the CS nodes near the tooth nodes the old 0.2 m preset took (measured so); G
+            # up front on those near the tooth nodes formed up front
             cs_near = pr0.gap < max(CS_NEAR_COEF * m, 2.0 * search)
             if cs_body is not None and cs_near.any():
                 mn = np.unique(cs_master.nodes)
+                reach = max(CS_PRESET_COEF * m, CS_PRESET_FACTOR * search) + 2.0 * cs_body.seg_mm
                 d, _ = cKDTree(x_kin[cs_near]).query(locs_all[:, mn].T)
-                pre.append(mn[d < max(CS_PRESET_COEF * m, CS_PRESET_FACTOR * search) + 2.0 * cs_body.seg_mm])
+                pre.append(mn[d < reach])
+                if near_first.any():
+                    d, _ = cKDTree(x_kin[near_first]).query(locs_all[:, mn].T)
+                    first.append(mn[d < reach])
         nodes0 = np.unique(np.concatenate(pre)) if pre else np.zeros(0, np.int64)
         logger.info(
             "condensed set: %d bore nodes, %d tooth nodes near the CS (of %d; %d of them formed up front), "
@@ -553,14 +560,12 @@ def solve_ring_contact(
             len(pre[0]) if cfg.bore != "prescribed" else 0,
             int(np.count_nonzero(near)) if cs_master is not None else 0,
             len(tnodes),
-            len(first[-1]) if cs_master is not None else 0,
+            int(np.count_nonzero(near_first)) if cs_master is not None else 0,
             len(nodes0),
         )
         say(f"condensing the ring onto {2 * len(nodes0)} contact DOFs")
         dofs0 = fpos[np.concatenate([2 * nodes0, 2 * nodes0 + 1])]
         first0 = np.unique(np.concatenate(first)) if first else np.zeros(0, np.int64)
-        if cs_body is not None and len(pre) > len(first):  # the elastic CS's preset: all of it first
-            first0 = np.union1d(first0, pre[-1])
         first0 = fpos[np.concatenate([2 * first0, 2 * first0 + 1])]
         if cs_body is None:
             comp = Compliance(Kf, dofs0, fe_cfg.backend, first=first0)
