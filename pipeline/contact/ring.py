@@ -264,6 +264,12 @@ FIRST_FACTOR = 1.5
 CS_PRESET_COEF = 0.1
 CS_PRESET_FACTOR = 1.0
 CS_NEAR_COEF = 0.2
+# Of them, G formed up front on those within CS_FIRST_COEF m (plus two CS segments) of the
+# tooth nodes formed up front; the rest from the factor when touched.  compare_elastic_cs,
+# ctc_r0.38m alone: 0.1 / 0.06 / 0.04 / 0 m -> G on 16 680 / 15 996 / 15 716 / 15 012 DOFs,
+# contact 89.7 / 87.9 / 84.3 / 83.0 s (all of the preset up front, before: 170 s in the
+# run), rotation and root stress equal to 1e-12.
+CS_FIRST_COEF = 0.04
 CS_SMOOTH_STEP_COEF = 0.008
 
 
@@ -552,7 +558,7 @@ def solve_ring_contact(
                 pre.append(mn[d < reach])
                 if near_first.any():
                     d, _ = cKDTree(x_kin[near_first]).query(locs_all[:, mn].T)
-                    first.append(mn[d < reach])
+                    first.append(mn[d < min(reach, CS_FIRST_COEF * m + 2.0 * cs_body.seg_mm)])
         nodes0 = np.unique(np.concatenate(pre)) if pre else np.zeros(0, np.int64)
         logger.info(
             "condensed set: %d bore nodes, %d tooth nodes near the CS (of %d; %d of them formed up front), "
