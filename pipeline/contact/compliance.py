@@ -153,12 +153,6 @@ def _trailing_inverse(L: np.ndarray, k: int) -> np.ndarray:
     return _mirror_lower(inv)
 
 
-def _spd_inverse(S: np.ndarray) -> np.ndarray:
-    """Inverse of a dense SPD matrix by LAPACK potrf + potri (n^3 flops, not the
-    7/3 n^3 of solving against the identity)."""
-    return _trailing_inverse(_cholesky(S), S.shape[0])
-
-
 class Compliance:
     """G = (K^-1)_ww of the SPD free-system stiffness ``K`` on a working set of DOFs w
     (free numbering), grown on demand by :meth:`extend`.
@@ -426,6 +420,13 @@ class Compliance:
         return self.G[np.ix_(p, p)]
 
 
+def _summed(name: str) -> property:
+    """A count of :class:`BlockCompliance`: the blocks' counts summed."""
+    return property(
+        lambda self: sum(getattr(b, name) for b in self.blocks), doc=f"{name}, summed over the blocks"
+    )
+
+
 class BlockCompliance:
     """The compliance of a block-diagonal stiffness (bodies that touch only through contact
     rows: the flexspline ring and an elastic circular spline), one :class:`Compliance`
@@ -462,21 +463,10 @@ class BlockCompliance:
     def dofs(self) -> np.ndarray:
         return np.concatenate([b.dofs + lo for b, (lo, _) in zip(self.blocks, self.bounds, strict=True)])
 
-    @property
-    def condensed_dofs(self) -> int:
-        return sum(b.condensed_dofs for b in self.blocks)
-
-    @property
-    def dense_solves(self) -> int:
-        return sum(b.dense_solves for b in self.blocks)
-
-    @property
-    def factorizations(self) -> int:
-        return sum(b.factorizations for b in self.blocks)
-
-    @property
-    def back_solves(self) -> int:
-        return sum(b.back_solves for b in self.blocks)
+    condensed_dofs = _summed("condensed_dofs")
+    dense_solves = _summed("dense_solves")
+    factorizations = _summed("factorizations")
+    back_solves = _summed("back_solves")
 
     @property
     def seconds(self) -> dict:
