@@ -366,27 +366,45 @@ def _environment() -> jinja2.Environment:
     )
 
 
+#: The report's figures by their drawing time on the default comparison (s, 2026-12-22):
+#: the tasks are handed out longest first, so that two workers finish together.
+TASK_SECONDS = {
+    "fig_per_torque": 0.66,
+    "fig_convergence": 0.51,
+    "pictures": 0.46,  # each case's
+    "fig_root_profiles": 0.45,
+    "fig_cycle": 0.28,
+    "fig_haigh": 0.26,
+    "fig_profiles": 0.24,
+    "fig_load_distribution": 0.19,
+    "fig_windup": 0.18,
+    "fig_teeth_in_contact": 0.18,
+    "fig_validation_bars": 0.16,
+    "fig_root_bars": 0.15,
+    "backlash_figure": 0.10,
+    "fig_fillet_line": 0.0,
+}
+
+
 def render_tasks(run: RunData) -> list[tuple[str, object]]:
     """Every 2D figure and stress picture of the report as named tasks for
-    :func:`pipeline.report.parallel.prerender`, the longest first (they are handed out
-    in this order)."""
+    :func:`pipeline.report.parallel.prerender`, the longest first (:data:`TASK_SECONDS`;
+    they are handed out in this order)."""
     import functools
 
     figs = [engagement.backlash_figure, verdict.fig_haigh, threed.fig_fillet_line, figures.fig_profiles]
     if run.two_d:
-        figs = [
+        figs += [
             charts.fig_convergence,
             figures.fig_root_profiles,
             figures.fig_cycle,
             charts.fig_validation_bars,
             charts.fig_root_bars,
-            *figs,
         ]
-    tasks = contact.figure_tasks(run)[:1]
+    tasks = contact.figure_tasks(run) + [(f.task_name, functools.partial(f.draw, run)) for f in figs]
     if run.two_d:
         tasks += picture_tasks(run)
-    tasks += contact.figure_tasks(run)[1:]
-    return tasks + [(f.task_name, functools.partial(f.draw, run)) for f in figs]
+    return sorted(tasks, key=lambda t: -TASK_SECONDS.get(t[0].split(":")[0], 0.3))
 
 
 def build_report(folder: str | Path, *, progress=None, jobs: int | None = None) -> Path:
