@@ -188,12 +188,15 @@ class Compliance:
         self.pos = -np.ones(n, np.int64)  # DOF -> its row of G (-1: not in w)
         self.G = np.zeros((0, 0))
         self._low_rank = None
-        # the condensed set (Schur path): its order in S and L, and the factor
+        # the condensed set (Schur path): c in S's order, DOF -> its position there, the factor
+        self._c = np.zeros(0, np.int64)
         self._cidx = -np.ones(n, np.int64)
         self._L = None
-        self._GU_c = None  # K^-1 U on c (low-rank term), rows in S's order
-        # DOFs outside c added by back-solves: their K^-1 columns on c (S's order)
+        self._Uc, self._GU_c = None, None  # the low-rank term's U and K^-1 U on c (S's order)
+        # DOFs outside c added by back-solves, DOF -> its position among them, and their
+        # K^-1 columns on c (S's order) and on each other
         self._out = np.zeros(0, np.int64)
+        self._opos = -np.ones(n, np.int64)
         self._X_out = np.zeros((0, 0))
         dofs = np.unique(np.asarray(dofs, np.int64))
         if len(dofs) and schur and self.backend == "pardiso":
@@ -207,6 +210,7 @@ class Compliance:
             t1 = time.perf_counter()
             self._L = _cholesky(S, overwrite=True)
             del S
+            self._c = order
             self._cidx[order] = np.arange(len(order))
             self._X_out = np.zeros((len(order), 0))
             self.G = _trailing_inverse(self._L, len(first))
@@ -227,9 +231,7 @@ class Compliance:
     @property
     def condensed_dofs(self) -> int:
         """DOFs condensed so far: the Schur set and those added by back-solves."""
-        return (
-            int(np.count_nonzero(self._cidx >= 0)) + len(self._out) if self._L is not None else len(self.dofs)
-        )
+        return len(self._c) + len(self._out) if self._L is not None else len(self.dofs)
 
     def add_low_rank(self, U: sp.spmatrix, c: np.ndarray) -> None:
         """Make this the compliance of K + U diag(c) U^T (Woodbury), U's rows all in c.
@@ -250,11 +252,10 @@ class Compliance:
         if self._L is not None:
             if np.any(self._cidx[sup] < 0):
                 raise ValueError("add_low_rank: U has rows outside the condensed set")
-            Uc = np.zeros((self._L.shape[0], U.shape[1]))
-            Uc[self._cidx[sup]] = Us
-            self._GU_c = self._dense_solve(Uc)  # K^-1 U on c: U lives on c
-            A = Uc.T @ self._GU_c
-            self._low_rank = (U, None)
+            self._Uc = np.zeros((len(self._c), U.shape[1]))
+            self._Uc[self._cidx[sup]] = Us
+            self._GU_c = self._dense_solve(self._Uc)  # K^-1 U on c: U lives on c
+            A = self._Uc.T @ self._GU_c
             GU = self._gu(self.dofs)
         else:
             pos = self.pos[sup]
@@ -280,11 +281,12 @@ class Compliance:
         self.seconds["dense_solve_s"] += time.perf_counter() - t0
         return X
 
-    def solve(self, rhs: np.ndarray) -> np.ndarray:
-        """K^-1 rhs (vector or matrix), counted."""
+    def solve(self, rhs: np.ndarray, *, low_rank: bool = True) -> np.ndarray:
+        """K^-1 rhs (vector or matrix), counted; with the low-rank term unless ``low_rank``
+        is False."""
         t0 = time.perf_counter()
         x = np.asarray(self.solve_fn(rhs))
-        low = self._low_rank
+        low = self._low_rank if low_rank else None
         if low is not None:
             U, M = low
             x = np.asarray(self.solve_fn(rhs - U @ (M @ (U.T @ x))))
@@ -313,16 +315,16 @@ class Compliance:
         logger.info("compliance extended by %d DOFs (now %d)", n_new, len(all_dofs))
         return n_new
 
-    def _back_solved(self, new: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """G[rows, new] by blocked sparse back-solves (the low-rank term included)."""
+    def _back_solved(self, new: np.ndarray, rows: np.ndarray, *, low_rank: bool = True) -> np.ndarray:
+        """K^-1[rows, new] by blocked sparse back-solves of the unit columns of ``new``
+        (with the low-rank term unless ``low_rank`` is False)."""
         cross = np.zeros((len(rows), len(new)))
         n = self.K.shape[0]
         for j0 in range(0, len(new), BLOCK):
             cols = new[j0 : j0 + BLOCK]
             E = np.zeros((n, len(cols)))
             E[cols, np.arange(len(cols))] = 1.0
-            X = self.solve(E)
-            cross[:, j0 : j0 + len(cols)] = X[rows]
+            cross[:, j0 : j0 + len(cols)] = self.solve(E, low_rank=low_rank)[rows]
         return cross
 
     def _columns(self, new: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -332,48 +334,30 @@ class Compliance:
         cidx = self._cidx
         out = new[cidx[new] < 0]
         if len(out):  # K^-1 columns of the new outside DOFs, on c and on every outside DOF
-            n = self.K.shape[0]
-            order = np.argsort(cidx[cidx >= 0])
-            c_dofs = np.flatnonzero(cidx >= 0)[order]
-            blocks = []
-            for j0 in range(0, len(out), BLOCK):
-                cols = out[j0 : j0 + BLOCK]
-                E = np.zeros((n, len(cols)))
-                E[cols, np.arange(len(cols))] = 1.0
-                t0 = time.perf_counter()
-                X = np.asarray(self.solve_fn(E)).reshape(n, len(cols))
-                self.back_solves += len(cols)
-                self.seconds["back_solve_s"] += time.perf_counter() - t0
-                blocks.append(X[np.concatenate([c_dofs, self._out, out])])
-            X_new = np.hstack(blocks)  # rows: c (S's order), earlier outside DOFs, new ones
+            # rows: c (S's order), earlier outside DOFs, new ones
+            X_new = self._back_solved(out, np.concatenate([self._c, self._out, out]), low_rank=False)
             n_prev = len(self._out)
             X_prev = np.zeros((nc + n_prev + len(out), n_prev))
             X_prev[: nc + n_prev] = self._X_out
             X_prev[nc + n_prev :] = X_new[nc : nc + n_prev].T  # symmetry: G0[new, prev]
             self._X_out = np.hstack([X_prev, X_new])
+            self._opos[out] = np.arange(n_prev, n_prev + len(out))
             self._out = np.concatenate([self._out, out])
         # G0 (no low-rank term) on rows x new, by each row's and column's kind
-        opos = -np.ones(self.K.shape[0], np.int64)
-        opos[self._out] = np.arange(len(self._out))
-
-        def g0(r: np.ndarray, cols: np.ndarray) -> np.ndarray:
-            out_m = np.zeros((len(r), len(cols)))
-            rc, ro = cidx[r] >= 0, opos[r] >= 0
-            cc, co = cidx[cols] >= 0, opos[cols] >= 0
-            if cc.any():
-                R = np.zeros((nc, int(cc.sum())))
-                R[cidx[cols[cc]], np.arange(int(cc.sum()))] = 1.0
-                Y = self._dense_solve(R)  # S^-1 on c
-                out_m[np.ix_(rc, cc)] = Y[cidx[r[rc]]]
-                # outside rows against c columns: G0[o, c] = X_out[c, o]^T
-                out_m[np.ix_(ro, cc)] = self._X_out[cidx[cols[cc]]][:, opos[r[ro]]].T
-            if co.any():
-                out_m[np.ix_(rc | ro, co)] = self._X_out[np.where(rc, cidx[r], nc + opos[r])[rc | ro]][
-                    :, opos[cols[co]]
-                ]
-            return out_m
-
-        cross = g0(rows, new)
+        opos = self._opos
+        cross = np.zeros((len(rows), len(new)))
+        rc, ro = cidx[rows] >= 0, opos[rows] >= 0
+        cc, co = cidx[new] >= 0, opos[new] >= 0
+        if cc.any():
+            R = np.zeros((nc, int(cc.sum())))
+            R[cidx[new[cc]], np.arange(int(cc.sum()))] = 1.0
+            Y = self._dense_solve(R)  # S^-1 on c
+            cross[np.ix_(rc, cc)] = Y[cidx[rows[rc]]]
+            # outside rows against c columns: G0[o, c] = X_out[c, o]^T
+            cross[np.ix_(ro, cc)] = self._X_out[cidx[new[cc]]][:, opos[rows[ro]]].T
+        if co.any():
+            at = np.where(rc, cidx[rows], nc + opos[rows])[rc | ro]  # each row's row of X_out
+            cross[np.ix_(rc | ro, co)] = self._X_out[at][:, opos[new[co]]]
         low = self._low_rank
         if low is not None:
             _, M = low
@@ -387,14 +371,7 @@ class Compliance:
         rc = cidx[dofs] >= 0
         out[rc] = self._GU_c[cidx[dofs[rc]]]
         if (~rc).any():  # G0[o, c] U_c = X_out[c, o]^T U_c
-            U, _ = self._low_rank
-            sup = np.unique(sp.coo_matrix(U).row)
-            Uc = np.zeros((self._L.shape[0], U.shape[1]))
-            Uc[cidx[sup]] = U[sup].toarray()
-            opos = -np.ones(self.K.shape[0], np.int64)
-            opos[self._out] = np.arange(len(self._out))
-            nc = self._L.shape[0]
-            out[~rc] = self._X_out[:nc][:, opos[dofs[~rc]]].T @ Uc
+            out[~rc] = self._X_out[: len(self._c)][:, self._opos[dofs[~rc]]].T @ self._Uc
         return out
 
     def row_compliance(self, B: sp.spmatrix, dofs: np.ndarray) -> np.ndarray:

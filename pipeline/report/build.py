@@ -32,7 +32,7 @@ from pipeline.report import (
     verdict,
 )
 from pipeline.report.data import LOAD_CASE_LABELS, NOT_RUN_2D, RunData, read_run
-from pipeline.report.pictures import picture_tasks, render_pictures
+from pipeline.report.pictures import picture_plan, picture_tasks, render_pictures
 from pipeline.report.pictures3d import render_pictures_3d
 from pipeline.report.refs import references
 
@@ -386,10 +386,11 @@ TASK_SECONDS = {
 }
 
 
-def render_tasks(run: RunData) -> list[tuple[str, object]]:
+def render_tasks(run: RunData, plan: tuple | None = None) -> list[tuple[str, object]]:
     """Every 2D figure and stress picture of the report as named tasks for
     :func:`pipeline.report.parallel.prerender`, the longest first (:data:`TASK_SECONDS`;
-    they are handed out in this order)."""
+    they are handed out in this order).  ``plan``: the stress pictures'
+    :func:`~pipeline.report.pictures.picture_plan`, if already read."""
     import functools
 
     figs = [engagement.backlash_figure, verdict.fig_haigh, threed.fig_fillet_line, figures.fig_profiles]
@@ -403,7 +404,7 @@ def render_tasks(run: RunData) -> list[tuple[str, object]]:
         ]
     tasks = contact.figure_tasks(run) + [(f.task_name, functools.partial(f.draw, run)) for f in figs]
     if run.two_d:
-        tasks += picture_tasks(run)
+        tasks += picture_tasks(picture_plan(run) if plan is None else plan)
     return sorted(tasks, key=lambda t: -TASK_SECONDS.get(t[0].split(":")[0], 0.3))
 
 
@@ -439,10 +440,11 @@ def build_report(folder: str | Path, *, progress=None, jobs: int | None = None) 
     say("reading results")
     run = read_run(folder)
     say("figures and stress pictures")
-    tasks = render_tasks(run)
+    plan = picture_plan(run) if run.two_d else None
+    tasks = render_tasks(run, plan)
     with parallel.prerender(tasks, jobs) as workers:
         t_figures = time.perf_counter() - t0
-        pictures = render_pictures(run) if run.two_d else {"clim": {}, "items": [], "notes": []}
+        pictures = render_pictures(run, plan) if run.two_d else {"clim": {}, "items": [], "notes": []}
         pictures_3d, extra = None, ""
         if threed.has_3d(run):
             say("3D stress pictures")

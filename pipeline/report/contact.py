@@ -19,7 +19,7 @@ import numpy as np
 
 from pipeline.report.fmt import Table, num
 from pipeline.report.parallel import prerendered
-from pipeline.report.records import ContactRecord, contact_record
+from pipeline.report.records import ContactRecord
 
 DPI = 110
 
@@ -33,13 +33,8 @@ KINEMATIC_TEXT = (
 
 
 def records(run) -> dict[str, ContactRecord]:
-    """Contact records of the run's cases that ran (ok cases with a ``contact/`` folder)."""
-    out = {}
-    for c in run.ok_cases:
-        r = contact_record(c.folder, c.name)
-        if r is not None:
-            out[c.name] = r
-    return out
+    """Contact records of the run's cases that ran (:attr:`RunData.contact_records`)."""
+    return run.contact_records
 
 
 def _colors(names: list[str]) -> dict[str, str]:

@@ -15,6 +15,7 @@ the matching part of the report empty with a note; a missing or unreadable
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import re
 from dataclasses import dataclass, field
@@ -27,9 +28,11 @@ from pipeline.errors import PipelineError
 from pipeline.fe.load_cases import COMBINED, TOOTH_LOAD, WAVE_GENERATOR
 from pipeline.report.records import (
     CaseRecord,
+    ContactRecord,
     EngagementRecord,
     ProfileRecord,
     case_record,
+    contact_record,
     engagement_record,
     profile_record,
 )
@@ -166,6 +169,17 @@ class RunData:
     @property
     def ok_cases(self) -> tuple[CaseData, ...]:
         return tuple(c for c in self.cases if c.ok and c.metrics is not None)
+
+    @functools.cached_property
+    def contact_records(self) -> dict[str, ContactRecord]:
+        """Contact records of the cases that ran (ok cases with a ``contact/`` folder), read
+        once: the contact section, its figures and the summary all use them."""
+        out = {}
+        for c in self.ok_cases:
+            r = contact_record(c.folder, c.name)
+            if r is not None:
+                out[c.name] = r
+        return out
 
     @property
     def load_cases(self) -> tuple[str, ...]:

@@ -204,9 +204,10 @@ def _case_figure(imgs: dict, case: CaseData, lc: str, clim) -> str:
     return _CaseFigure(imgs, case, lc, clim).png(lc, clim)
 
 
-def _plan(run: RunData) -> tuple[dict, list, list[str], dict]:
+def picture_plan(run: RunData) -> tuple[dict, list, list[str], dict]:
     """(images by case, the cases with pictures, notes on the others, colour range by
-    load case in the order the workers sampled them)."""
+    load case in the order the workers sampled them): what :func:`picture_tasks` and
+    :func:`render_pictures` draw from, read once."""
     images = {c.name: load_images(c) for c in run.ok_cases}
     cases = [c for c in run.ok_cases if images[c.name] is not None]
     notes = [
@@ -239,14 +240,14 @@ def _case_pngs(imgs: dict, case: CaseData, clims: dict) -> dict[str, str]:
     return out
 
 
-def picture_tasks(run: RunData) -> list[tuple[str, object]]:
-    """The per-case rendering of :func:`render_pictures` as named tasks for
-    :func:`pipeline.report.parallel.prerender`."""
-    images, cases, _, clims = _plan(run)
+def picture_tasks(plan: tuple) -> list[tuple[str, object]]:
+    """The per-case rendering of :func:`render_pictures` (from :func:`picture_plan`) as
+    named tasks for :func:`pipeline.report.parallel.prerender`."""
+    images, cases, _, clims = plan
     return [(f"pictures:{c.name}", functools.partial(_case_pngs, images[c.name], c, clims)) for c in cases]
 
 
-def render_pictures(run: RunData) -> dict:
+def render_pictures(run: RunData, plan: tuple | None = None) -> dict:
     """Stress pictures of every finished case that has a stress_images.npz.
 
     Returns
@@ -254,9 +255,9 @@ def render_pictures(run: RunData) -> dict:
     dict
         ``clim``: load case -> (low, high) MPa; ``items``: list of dict with ``case``,
         ``load_case``, ``image`` (base64 PNG); ``notes``: list of str (cases without
-        pictures and why).
+        pictures and why).  ``plan``: :func:`picture_plan` of ``run`` if already read.
     """
-    images, cases, notes, clims = _plan(run)
+    images, cases, notes, clims = picture_plan(run) if plan is None else plan
     pngs = {
         c.name: take(f"pictures:{c.name}", functools.partial(_case_pngs, images[c.name], c, clims))
         for c in cases
